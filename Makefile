@@ -1,0 +1,72 @@
+# memrl-book: two commands on a fresh machine.
+#   make book   set up .venv if missing, execute the notebooks at the quick budget, build the HTML
+#   make test   set up .venv if missing, run every test: unit tests, notebooks (nbval), the book
+#               build from the checked notebooks, and a real-browser check of the built pages
+# Other targets: make lab (JupyterLab), make sync (re-pair and re-execute edited notebooks).
+
+PYTHON      ?= python3
+VENV        := .venv
+BIN         := $(VENV)/bin
+NOTEBOOKS   := $(sort $(wildcard notebooks/*.md))
+export PYTHONHASHSEED := 0
+export MEMRL_BUDGET ?= quick
+
+.PHONY: book test lab sync unit nbval lint book-checked browser clean
+
+$(BIN)/.installed: pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet -e '.[book,test]'
+	touch $@
+
+# The ipywidgets and MathJax JavaScript, served from the book itself so that widgets and
+# equations render offline (by default both load from public CDNs).
+_widgets/embed-amd.js:
+	npm install --silent --no-save --no-audit --no-fund --prefix .cache/npm \
+	  @jupyter-widgets/html-manager@1.0.15 requirejs@2.3.8 mathjax@3.2.2
+	mkdir -p _widgets/mathjax
+	cp -r .cache/npm/node_modules/@jupyter-widgets/html-manager/dist/. _widgets/
+	cp .cache/npm/node_modules/requirejs/require.js _widgets/require.min.js
+	cp -r .cache/npm/node_modules/mathjax/es5/. _widgets/mathjax/
+
+book: $(BIN)/.installed _widgets/embed-amd.js
+	$(BIN)/jupyter-book build . -W -n --keep-going
+	@echo "The book is at $(CURDIR)/_build/html/index.html"
+
+test: lint unit nbval book-checked browser
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check memrl_core tests benchmarks scripts
+
+unit: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile tests
+
+nbval: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --nbval notebooks/ \
+	  --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider
+
+# The book built from the .ipynb outputs that nbval has just reproduced (no second execution).
+_build/checked_config.yml: _config.yml
+	mkdir -p _build
+	sed -e 's/execute_notebooks: force/execute_notebooks: "off"/' \
+	    -e 's|"notebooks/\*.ipynb"|"notebooks/*.md"|' _config.yml > $@
+
+book-checked: $(BIN)/.installed _widgets/embed-amd.js _build/checked_config.yml
+	$(BIN)/jupyter-book build . -W -n --keep-going --config _build/checked_config.yml
+
+browser: $(BIN)/.installed
+	command -v chromium >/dev/null || (apt-get update -qq && apt-get install -y -qq chromium)
+	$(BIN)/python scripts/check_book_in_browser.py _build/html
+
+lab: $(BIN)/.installed
+	$(BIN)/jupyter lab notebooks/
+
+sync: $(BIN)/.installed
+	for nb in $(NOTEBOOKS); do \
+	  $(BIN)/jupytext --to ipynb --update "$$nb" && \
+	  $(BIN)/jupyter nbconvert --to notebook --execute --inplace "$${nb%.md}.ipynb" || exit 1; \
+	done
+
+clean:
+	rm -rf _build _widgets .cache
