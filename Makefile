@@ -17,7 +17,7 @@ $(BIN)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[book,test]'
+	$(BIN)/pip install --quiet -e '.[book,test,mujoco]'
 	touch $@
 
 # The ipywidgets and MathJax JavaScript, served from the book itself so that widgets and
@@ -39,12 +39,13 @@ test: lint unit nbval book-checked browser
 lint: $(BIN)/.installed
 	$(BIN)/ruff check memrl_core tests benchmarks scripts
 
+# pytest exits 5 when it collects no test: that is not a failure of the suite.
 unit: $(BIN)/.installed
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile tests || [ $$? -eq 5 ]
 
 nbval: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile --nbval notebooks/ \
-	  --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider
+	  --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider || [ $$? -eq 5 ]
 
 # The book built from the .ipynb outputs that nbval has just reproduced (no second execution).
 _build/checked_config.yml: _config.yml

@@ -1,5 +1,5 @@
 # Conda users: conda env create -f environment.yml && conda activate memrl-book
-# Mirrors pyproject.toml (core + the book and test extras); tests/test_environment_yml.py checks.
+# Mirrors pyproject.toml (core + the book, test and mujoco extras); tests/test_environment_yml.py checks.
 name: memrl-book
 channels:
   - conda-forge
@@ -24,4 +24,6 @@ dependencies:
       - playwright>=1.40,<2
       - ruff>=0.6,<1
       - tomli>=2; python_version < '3.11'
+      - mujoco>=3.2,<5
+      - imageio>=2.30,<3
       - -e .

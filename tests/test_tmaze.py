@@ -36,7 +36,8 @@ def goal_seed(env: gym.Env, goal: int) -> int:
 
 
 @pytest.mark.parametrize("env_id", sorted(i for i in gym.registry if i.startswith("memrl/")))
-def test_check_env_on_every_registered_id(env_id):
+def test_check_env_on_every_registered_id(env_id, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     env = gym.make(env_id)
     # the render check opens every render mode; "human" needs a display, which CI has not
     headless = "human" not in env.metadata.get("render_modes", [])

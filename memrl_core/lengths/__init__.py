@@ -1,0 +1,73 @@
+"""Memory and credit-assignment lengths of finite POMDPs (Ni et al. 2023, Sec. 2, Defs. 1-3).
+
+* :mod:`~memrl_core.lengths.model`: :class:`TabularPOMDP`, histories and their suffixes.
+* :mod:`~memrl_core.lengths.exact`: the definitions by brute force over histories, with witnesses.
+* :mod:`~memrl_core.lengths.scalable`: the same lengths by merging histories with equal beliefs.
+* :mod:`~memrl_core.lengths.estimate`: sampled estimates for black-box Gymnasium environments.
+
+Every length function returns a result object whose ``.length`` is the integer of the paper and
+whose ``.witness`` shows why it is not shorter (print it).
+"""
+
+from memrl_core.lengths.exact import (
+    CreditResult,
+    CreditWitness,
+    LengthReport,
+    MemoryResult,
+    MemoryWitness,
+    OptimalPolicies,
+    Policy,
+    TabularPolicy,
+    analyze,
+    credit_assignment_length,
+    memory_length,
+    optimal_policies,
+    optimal_policy_memory_length,
+    optimal_q_values,
+    policy_memory_length,
+    reward_memory_length,
+    task_credit_assignment_length,
+    td0_backup_gaps,
+    transition_memory_length,
+    value_memory_length,
+)
+from memrl_core.lengths.model import (
+    History,
+    ModelTooLargeError,
+    TabularPOMDP,
+    boat_mdp,
+    delayed_choice_mdp,
+    random_pomdp,
+    suffix,
+)
+
+__all__ = [
+    "CreditResult",
+    "CreditWitness",
+    "History",
+    "LengthReport",
+    "MemoryResult",
+    "MemoryWitness",
+    "ModelTooLargeError",
+    "OptimalPolicies",
+    "Policy",
+    "TabularPOMDP",
+    "TabularPolicy",
+    "analyze",
+    "boat_mdp",
+    "delayed_choice_mdp",
+    "credit_assignment_length",
+    "memory_length",
+    "optimal_policies",
+    "optimal_policy_memory_length",
+    "optimal_q_values",
+    "policy_memory_length",
+    "random_pomdp",
+    "reward_memory_length",
+    "suffix",
+    "task_credit_assignment_length",
+    "td0_backup_gaps",
+    "transition_memory_length",
+    "value_memory_length",
+]
+from memrl_core.lengths import tasks  # noqa: E402, F401 (the Table 1 catalogue of task models)

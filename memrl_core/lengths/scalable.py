@@ -1,0 +1,501 @@
+"""The lengths of :mod:`memrl_core.lengths.exact`, computed by merging histories with equal
+beliefs (Ni et al. 2023, Sec. 2, Defs. 1-5 and 3).
+
+Every quantity in the definitions depends on ``h_{1:t}`` only through the belief
+``b_t = P(s_t | h_{1:t})``: ``E[r_t | h, a] = b_t . r̄_t(., a)``, ``P(o_{t+1} | h, a)``, ``Q*(h, a)``
+and ``A*_t``. So the method works on a **belief graph**: node ``(t, o_t, b_t)``, edge
+``(a_t, o_{t+1})`` to ``(t + 1, o_{t+1}, b_{t+1})`` (Bayes' rule). ``Q*`` is a backward DP on it.
+
+**Same-suffix test with synchronised pairs.** Two histories with equal last ``n`` observations
+and ``n - 1`` actions reach node pair ``(u, v)``; let ``l_t(u, v)`` be the longest common
+suffix over all such history pairs. Then
+``l_t(u, v) = max(1 if o_t(u) = o_t(v), 1 + l_{t-1}(u', v'))`` over parent pairs ``(u', v')``
+that step to ``(u, v)`` by the *same* ``(a, o)``. A quantity ``f`` has memory length
+``1 + max {l_t(u, v) : f(u) != f(v)}`` (0 when ``f`` depends on ``t`` alone), exactly as the
+brute-force definition, because histories with equal beliefs are interchangeable.
+
+**Credit assignment.** For a deterministic optimal policy keyed by ``(t, b_t)``, ``G^pi_n`` is
+computed for ``n = 1, 2, ...`` by one sweep over the graph per ``n``; each visited node records
+the first ``n`` where Eq. (1) holds. ``Gmax_n`` / ``Gmin_n`` give the lower bound valid for all
+optimal policies (:func:`memrl_core.lengths.exact.credit_lower_bound`).
+
+Complexity, with ``B = sum_t B_t`` nodes and ``K_t`` node pairs that share a last observation
+(``K_t <= B_t^2 / 2``): building the graph costs ``O(B A Ob s)`` (``s`` the largest support size
+times successors), ``Q*`` ``O(B A Ob)``, the pair sweep ``O(sum_t K_t A Ob)`` time and memory
+(back-pointers for the witnesses), credit assignment ``O(T B A Ob)`` per policy searched.
+Only same-time comparison (``same_time=True``) is supported; the other reading is brute force.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from memrl_core.lengths.exact import (
+    TOL,
+    VALUE_TOL,
+    CreditResult,
+    CreditWitness,
+    LengthReport,
+    MemoryResult,
+    MemoryWitness,
+    belief_key,
+    differing_action,
+    equivalent_actions,
+    tie_breaks,
+)
+from memrl_core.lengths.model import History, ModelTooLargeError, TabularPOMDP
+
+MAX_NODES = 2_000_000
+MAX_PAIRS = 30_000_000
+
+
+@dataclass(eq=False)
+class BeliefGraph:
+    """Nodes ``(t, o_t, b_t)`` level by level; arrays are indexed ``[t - 1][node]``."""
+
+    model: TabularPOMDP
+    beliefs: list[list[dict[int, float]]]
+    last_obs: list[np.ndarray]  # (B_t,)
+    rewards: list[np.ndarray]  # (B_t, A)
+    obs_probs: list[np.ndarray]  # (B_t, A, Ob)
+    children: list[np.ndarray]  # (B_t, A, Ob), -1 where P(o | b, a) = 0 or t = T
+    parent: list[np.ndarray]  # (B_t, 3): (parent node, a, o) of a representative history
+    roots_prob: np.ndarray
+
+    @property
+    def num_nodes(self) -> int:
+        return sum(len(x) for x in self.last_obs)
+
+    def history(self, t: int, node: int) -> History:
+        """A representative history ``h_{1:t}`` of node ``node`` at step ``t``."""
+        out: list[int] = []
+        while t > 1:
+            p, a, o = (int(x) for x in self.parent[t - 1][node])
+            out = [a, o, *out]
+            node, t = p, t - 1
+        return (int(self.last_obs[0][node]), *out)
+
+
+def _key(o: int, dist: dict[int, float]) -> tuple:
+    total = sum(dist.values())
+    return (o, tuple(sorted((s, round(p / total, 12)) for s, p in dist.items())))
+
+
+def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph:
+    """Build the belief graph forward from ``b0`` (raises past ``max_nodes`` nodes)."""
+    A, Ob, T = model.num_actions, model.num_obs, model.horizon
+    succ = model.successors
+    emit = model.O
+    level: dict[tuple, int] = {}
+    dists: list[dict[int, float]] = []
+    p1 = model.b0 @ emit
+    for o in np.flatnonzero(p1 > TOL):
+        joint = model.b0 * emit[:, o]
+        d = {int(s): float(joint[s]) for s in np.flatnonzero(joint > 0)}
+        level[_key(int(o), d)] = len(dists)
+        dists.append({s: p / sum(d.values()) for s, p in d.items()})
+    beliefs, last_obs, rewards, obs_probs, children = [dists], [], [], [], []
+    parents = [np.full((len(dists), 3), -1, dtype=np.int64)]
+    last_obs.append(np.array([k[0] for k in level], dtype=np.int64))
+    total = len(dists)
+    for t in range(1, T + 1):
+        cur = beliefs[-1]
+        B = len(cur)
+        rew = np.zeros((B, A))
+        po = np.zeros((B, A, Ob))
+        kids = np.full((B, A, Ob), -1, dtype=np.int64)
+        nxt: dict[tuple, int] = {}
+        nxt_d: list[dict[int, float]] = []
+        nxt_parent: list[tuple[int, int, int]] = []
+        nxt_obs: list[int] = []
+        table = model.reward_table[t - 1]
+        for i, b in enumerate(cur):
+            states = np.fromiter(b.keys(), dtype=np.int64)
+            probs = np.fromiter(b.values(), dtype=np.float64)
+            rew[i] = probs @ table[states]
+            for a in range(A):
+                pred: dict[int, float] = {}
+                for s, p in zip(states, probs, strict=True):
+                    ns, np_ = succ[s][a]
+                    for s2, q in zip(ns.tolist(), np_.tolist(), strict=True):
+                        pred[s2] = pred.get(s2, 0.0) + p * q
+                ps = np.fromiter(pred.keys(), dtype=np.int64)
+                pp = np.fromiter(pred.values(), dtype=np.float64)
+                po[i, a] = pp @ emit[ps]
+                if t == T:
+                    continue
+                for o in np.flatnonzero(po[i, a] > TOL):
+                    d = {int(s): float(p * emit[s, o]) for s, p in zip(ps, pp, strict=True)
+                         if emit[s, o] > 0}
+                    key = _key(int(o), d)
+                    j = nxt.get(key)
+                    if j is None:
+                        j = nxt[key] = len(nxt_d)
+                        z = sum(d.values())
+                        nxt_d.append({s: p / z for s, p in d.items()})
+                        nxt_parent.append((i, a, int(o)))
+                        nxt_obs.append(int(o))
+                    kids[i, a, o] = j
+        rewards.append(rew)
+        obs_probs.append(po)
+        children.append(kids)
+        if t < T:
+            total += len(nxt_d)
+            if total > max_nodes:
+                raise ModelTooLargeError(
+                    f"the belief graph exceeds max_nodes={max_nodes} nodes by t={t + 1} of "
+                    f"T={T}; beliefs do not merge enough for memrl_core.lengths.scalable: "
+                    f"estimate the lengths from samples with memrl_core.lengths.estimate"
+                )
+            beliefs.append(nxt_d)
+            parents.append(np.array(nxt_parent, dtype=np.int64).reshape(-1, 3))
+            last_obs.append(np.array(nxt_obs, dtype=np.int64))
+    return BeliefGraph(model, beliefs, last_obs, rewards, obs_probs, children, parents,
+                       p1[p1 > TOL])
+
+
+def optimal_q(graph: BeliefGraph) -> list[np.ndarray]:
+    """``Q*_t(b, a) = r̄_t(b, a) + gamma sum_o P(o | b, a) max_a' Q*_{t+1}(b', a')``."""
+    T, gamma = graph.model.horizon, graph.model.gamma
+    Q = [None] * T
+    Q[T - 1] = graph.rewards[T - 1].copy()
+    for t in range(T - 1, 0, -1):
+        kids = graph.children[t - 1]
+        v = np.where(kids >= 0, Q[t].max(axis=1)[np.maximum(kids, 0)], 0.0)
+        Q[t - 1] = graph.rewards[t - 1] + gamma * np.einsum("bao,bao->ba",
+                                                            graph.obs_probs[t - 1], v)
+    return Q
+
+
+def _greedy(Q: np.ndarray) -> np.ndarray:
+    return Q >= Q.max(axis=1, keepdims=True) - TOL
+
+
+# --------------------------------------------------------------------------- pair sweep
+def _differ(f: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Pairs whose rows of ``f`` differ (the reward, transition and value tests)."""
+    d = np.abs(f[i] - f[j]) > VALUE_TOL
+    return d.reshape(len(i), -1).any(axis=1)
+
+
+def _disjoint(g: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Pairs whose greedy sets ``A*`` share no action (the policy-memory test)."""
+    return ~(g[i] & g[j]).any(axis=1)
+
+
+@dataclass
+class _Sweep:
+    """Per step ``t``: node pairs ``U, V`` with longest common suffix ``L`` and back-pointers
+    ``parent`` (``pair index at t - 1 * A * Ob + a * Ob + o``, or -1 for a seed)."""
+
+    U: list[np.ndarray]
+    V: list[np.ndarray]
+    L: list[np.ndarray]
+    parent: list[np.ndarray]
+
+
+def _pairs(graph: BeliefGraph, max_pairs: int) -> _Sweep:
+    """All node pairs at each step with a common suffix of length >= 1 (module docstring)."""
+    T, A, Ob = graph.model.horizon, graph.model.num_actions, graph.model.num_obs
+    sweep = _Sweep([], [], [], [])
+    empty = np.zeros(0, dtype=np.int64)
+    U = V = L = parent = empty
+    stored = 0
+    for t in range(1, T + 1):
+        obs = graph.last_obs[t - 1]
+        B = len(obs)
+        order = np.argsort(obs, kind="stable")
+        seeds = []
+        for g in np.split(order, np.flatnonzero(np.diff(obs[order])) + 1):
+            if len(g) > 1:
+                a, b = np.triu_indices(len(g), 1)
+                seeds.append(np.stack([np.minimum(g[a], g[b]), np.maximum(g[a], g[b])]))
+        seed = np.concatenate(seeds, axis=1) if seeds else np.zeros((2, 0), dtype=np.int64)
+        ci = np.concatenate([U, seed[0]])
+        cj = np.concatenate([V, seed[1]])
+        cl = np.concatenate([L, np.ones(seed.shape[1], dtype=np.int64)])
+        cp = np.concatenate([parent, np.full(seed.shape[1], -1, dtype=np.int64)])
+        key = ci * B + cj
+        pick = np.lexsort((-cl, key))  # by pair, longest common suffix first
+        if len(pick):
+            pick = pick[np.r_[True, key[pick][1:] != key[pick][:-1]]]
+        U, V, L, parent = ci[pick], cj[pick], cl[pick], cp[pick]
+        stored += len(U)
+        if stored > max_pairs:
+            raise ModelTooLargeError(
+                f"the synchronised pair sweep exceeds max_pairs={max_pairs} node pairs by t={t} "
+                f"of T={T}; estimate the lengths from samples with memrl_core.lengths.estimate "
+                f"(or raise max_pairs)"
+            )
+        sweep.U.append(U)
+        sweep.V.append(V)
+        sweep.L.append(L)
+        sweep.parent.append(parent)
+        if t == T:
+            break
+        kids = graph.children[t - 1]
+        ni, nj, nl, npar = [], [], [], []
+        idx = np.arange(len(U))
+        for a in range(A):
+            for o in range(Ob):
+                u, v = kids[U, a, o], kids[V, a, o]
+                ok = (u >= 0) & (v >= 0) & (u != v)
+                if ok.any():
+                    ni.append(np.minimum(u[ok], v[ok]))
+                    nj.append(np.maximum(u[ok], v[ok]))
+                    nl.append(L[ok] + 1)
+                    npar.append(idx[ok] * (A * Ob) + a * Ob + o)
+        U, V, L, parent = (np.concatenate(x) if x else empty for x in (ni, nj, nl, npar))
+    return sweep
+
+
+def _node_of(graph: BeliefGraph, history: History) -> int:
+    node = int(np.flatnonzero(graph.last_obs[0] == history[0])[0])
+    for k in range(1, len(history), 2):
+        node = int(graph.children[k // 2][node, history[k], history[k + 1]])
+    return node
+
+
+def _pair_histories(graph: BeliefGraph, sweep: _Sweep, t: int, k: int) -> tuple[History, ...]:
+    """Two histories reaching pair ``k`` of step ``t`` with its longest common suffix."""
+    A, Ob = graph.model.num_actions, graph.model.num_obs
+    tail: list[int] = []
+    while sweep.parent[t - 1][k] >= 0:
+        code = int(sweep.parent[t - 1][k])
+        k, a, o = code // (A * Ob), (code % (A * Ob)) // Ob, code % Ob
+        tail = [a, o, *tail]
+        t -= 1
+    u, v = int(sweep.U[t - 1][k]), int(sweep.V[t - 1][k])
+    return (*graph.history(t, u), *tail), (*graph.history(t, v), *tail)
+
+
+def _suffix_memory(graph, sweep, values, clash, t_max, quantity, per_action) -> MemoryResult:
+    """``1 + max l_t(u, v)`` over clashing pairs (0 when no two nodes of a step clash)."""
+    best = None
+    for t in range(1, t_max + 1):
+        if len(sweep.U[t - 1]):
+            bad = np.flatnonzero(clash(values[t - 1], sweep.U[t - 1], sweep.V[t - 1]))
+            if len(bad):
+                k = int(bad[np.argmax(sweep.L[t - 1][bad])])
+                if best is None or sweep.L[t - 1][k] > best[0]:
+                    best = (int(sweep.L[t - 1][k]), t, k)
+    if best is not None:
+        n, t, k = best
+        pair = _pair_histories(graph, sweep, t, k)
+    else:  # no pair shares o_t: look for two nodes of one step that clash (n = 0)
+        for t in range(1, t_max + 1):
+            f = values[t - 1]
+            hit = np.flatnonzero(clash(f, np.zeros(len(f), dtype=np.int64), np.arange(len(f))))
+            if len(hit):
+                n, pair = 0, (graph.history(t, 0), graph.history(t, int(hit[0])))
+                break
+        else:
+            return MemoryResult(0, quantity, None)
+    rows = tuple(values[len(h) // 2][_node_of(graph, h)] for h in pair)
+    action = None
+    if per_action:
+        action = differing_action(rows[0], rows[1])
+        rows = (rows[0][action], rows[1][action])
+    witness = MemoryWitness(quantity, n, pair, rows, action, graph.model)
+    return MemoryResult(n + 1, quantity, witness)
+
+
+def _check_same_time(same_time: bool) -> None:
+    if not same_time:
+        raise ValueError(
+            "same_time=False (comparing histories across steps) is only supported by the brute "
+            "force in memrl_core.lengths.exact"
+        )
+
+
+# --------------------------------------------------------------------------- credit assignment
+def _policy_visits(graph: BeliefGraph, action: list[np.ndarray]) -> list[np.ndarray]:
+    seen = [np.zeros(len(x), dtype=bool) for x in graph.last_obs]
+    seen[0][:] = True
+    for t in range(1, graph.model.horizon):
+        nodes = np.flatnonzero(seen[t - 1])
+        kids = graph.children[t - 1][nodes, action[t - 1][nodes]]
+        seen[t][kids[kids >= 0]] = True
+    return seen
+
+
+def _credit_of_policy(graph, Q, action) -> tuple[int, CreditWitness]:
+    """``c(pi)`` of the deterministic policy ``action[t - 1][node]`` (Def. 3.B) by computing
+    ``G^pi_n`` for ``n = 1, 2, ...`` on the whole graph, one sweep per ``n``."""
+    T, gamma = graph.model.horizon, graph.model.gamma
+    greedy = [_greedy(q) for q in Q]
+    visited = _policy_visits(graph, action)
+    open_ = [v & ~g.all(axis=1) for v, g in zip(visited, greedy, strict=True)]
+    best, where = 1, None
+    G_prev = [np.zeros_like(r) for r in graph.rewards]  # G_0
+    for n in range(1, T + 1):
+        G = []
+        for t in range(1, T + 1):
+            if n > T - t + 1:
+                G.append(G_prev[t - 1])
+                continue
+            g = graph.rewards[t - 1].copy()
+            if n > 1:
+                kids = graph.children[t - 1]
+                nxt = G_prev[t][np.arange(len(action[t]))[:, None], action[t][:, None]][:, 0]
+                v = np.where(kids >= 0, nxt[np.maximum(kids, 0)], 0.0)
+                g += gamma * np.einsum("bao,bao->ba", graph.obs_probs[t - 1], v)
+            G.append(g)
+            nodes = np.flatnonzero(open_[t - 1])
+            if len(nodes):
+                gr = greedy[t - 1][nodes]
+                top = np.where(gr, g[nodes], -np.inf).max(axis=1)
+                rest = np.where(~gr, g[nodes], -np.inf).max(axis=1)
+                done = nodes[top > rest + TOL]
+                open_[t - 1][done] = False
+                if len(done) and n > best:
+                    best, where = n, (t, int(done[0]), G_prev[t - 1][done[0]], g[done[0]])
+        G_prev = G
+    if where is None:
+        t, node = 1, 0
+        witness = CreditWitness(graph.history(1, 0), 1, tuple(
+            int(a) for a in np.flatnonzero(greedy[0][0])), {1: graph.rewards[0][0]}, graph.model)
+        return 1, witness
+    t, node, g0, g1 = where
+    rows = {best - 1: g0, best: g1} if best > 1 else {best: g1}
+    witness = CreditWitness(graph.history(t, node), best,
+                            tuple(int(a) for a in np.flatnonzero(greedy[t - 1][node])), rows,
+                            graph.model)
+    return best, witness
+
+
+def _credit_lower_bound(graph: BeliefGraph, Q: list[np.ndarray]) -> int:
+    """The bound of :func:`memrl_core.lengths.exact.credit_lower_bound` on the belief graph."""
+    T, gamma = graph.model.horizon, graph.model.gamma
+    greedy = [_greedy(q) for q in Q]
+    always = [np.zeros(len(x), dtype=bool) for x in graph.last_obs]
+    always[0][:] = True
+    for t in range(1, T):
+        unique = always[t - 1] & (greedy[t - 1].sum(axis=1) == 1)
+        nodes = np.flatnonzero(unique)
+        kids = graph.children[t - 1][nodes, greedy[t - 1][nodes].argmax(axis=1)]
+        always[t][kids[kids >= 0]] = True
+    open_ = [a & ~g.all(axis=1) for a, g in zip(always, greedy, strict=True)]
+    bound = 1
+    hi_prev = [np.zeros_like(r) for r in graph.rewards]
+    lo_prev = [np.zeros_like(r) for r in graph.rewards]
+    for n in range(1, T + 1):
+        hi, lo = [], []
+        for t in range(1, T + 1):
+            if n > T - t + 1:
+                hi.append(hi_prev[t - 1])
+                lo.append(lo_prev[t - 1])
+                continue
+            gh = graph.rewards[t - 1].copy()
+            gl = gh.copy()
+            if n > 1:
+                kids = np.maximum(graph.children[t - 1], 0)
+                ok = graph.children[t - 1] >= 0
+                vh = np.where(greedy[t], hi_prev[t], -np.inf).max(axis=1)[kids]
+                vl = np.where(greedy[t], lo_prev[t], np.inf).min(axis=1)[kids]
+                po = graph.obs_probs[t - 1]
+                gh += gamma * np.einsum("bao,bao->ba", po, np.where(ok, vh, 0.0))
+                gl += gamma * np.einsum("bao,bao->ba", po, np.where(ok, vl, 0.0))
+            hi.append(gh)
+            lo.append(gl)
+            nodes = np.flatnonzero(open_[t - 1])
+            if len(nodes):
+                gr = greedy[t - 1][nodes]
+                top = np.where(gr, gh[nodes], -np.inf).max(axis=1)
+                rest = np.where(~gr, gl[nodes], -np.inf).max(axis=1)
+                done = nodes[top > rest + TOL]
+                open_[t - 1][done] = False
+                if len(done):
+                    bound = max(bound, n)
+        hi_prev, lo_prev = hi, lo
+    return bound
+
+
+def task_credit_assignment_length(
+    model: TabularPOMDP,
+    *,
+    max_policies: int = 16,
+    seed: int = 0,
+    graph: BeliefGraph | None = None,
+    Q: list[np.ndarray] | None = None,
+) -> CreditResult:
+    """``c^M`` (Def. 3.B) over deterministic optimal policies whose tie-breaks are functions of
+    ``(t, b_t)`` (all of them when there are at most ``max_policies``, else the lowest-index
+    tie-break and random ones drawn with ``seed``), stopping once one attains the lower bound
+    valid for all optimal policies."""
+    graph = belief_graph(model) if graph is None else graph
+    Q = optimal_q(graph) if Q is None else Q
+    greedy = [_greedy(q) for q in Q]
+    keys = [[belief_key(t, _dense(model, b)) for b in level]
+            for t, level in enumerate(graph.beliefs, start=1)]
+    points: dict[tuple, list[int]] = {}
+    for t, level in enumerate(keys, start=1):
+        for i, key in enumerate(level):
+            if key not in points:
+                points[key] = equivalent_actions(model, t, _dense(model, graph.beliefs[t - 1][i]),
+                                                 np.flatnonzero(greedy[t - 1][i]))
+    ties = {k: v for k, v in points.items() if len(v) > 1}
+    order = list(ties)
+    total = int(np.prod([len(ties[k]) for k in order], dtype=object)) if order else 1
+    combos = tie_breaks(ties, order, total, max_policies, seed)
+    lower = _credit_lower_bound(graph, Q)
+    best = None
+    searched = 0
+    for combo in combos:
+        searched += 1
+        chosen = dict(zip(order, combo, strict=True))
+        action = [np.array([chosen.get(k, points[k][0]) for k in level], dtype=np.int64)
+                  for level in keys]
+        c, witness = _credit_of_policy(graph, Q, action)
+        if best is None or c < best[0]:
+            best = (c, witness)
+        if c == lower:  # no optimal policy can do better
+            break
+    c, witness = best
+    return CreditResult(c, witness, lower, lower == c, searched, total <= max_policies)
+
+
+def _dense(model: TabularPOMDP, b: dict[int, float]) -> np.ndarray:
+    out = np.zeros(model.num_states)
+    out[list(b)] = list(b.values())
+    return out
+
+
+# --------------------------------------------------------------------------- the report
+def analyze_scalable(
+    model: TabularPOMDP,
+    *,
+    same_time: bool = True,
+    include_final_observation: bool = True,
+    max_policies: int = 16,
+    max_nodes: int = MAX_NODES,
+    max_pairs: int = MAX_PAIRS,
+) -> LengthReport:
+    """The :class:`~memrl_core.lengths.exact.LengthReport` of ``model`` by belief merging.
+
+    ``policy_memory`` is the smallest ``n`` such that no two histories sharing the last ``n``
+    observations have disjoint greedy sets; this equals ``min l_mem(pi*)`` of the brute force
+    whenever each class's greedy sets have a common action once they do pairwise (always when
+    greedy sets are nested or single actions). By Lemma 2 it is at most ``value_memory``.
+    """
+    _check_same_time(same_time)
+    graph = belief_graph(model, max_nodes)
+    Q = optimal_q(graph)
+    sweep = _pairs(graph, max_pairs)
+    T = model.horizon
+    greedy = [_greedy(q) for q in Q]
+    reward = _suffix_memory(graph, sweep, graph.rewards, _differ, T, "expected reward", True)
+    t_obs = T if include_final_observation else T - 1
+    transition = _suffix_memory(graph, sweep, graph.obs_probs, _differ, t_obs,
+                                "next-observation law", True)
+    value = _suffix_memory(graph, sweep, Q, _differ, T, "value Q^pi", True)
+    policy = _suffix_memory(graph, sweep, greedy, _disjoint, T, "greedy action set A*", False)
+    credit = task_credit_assignment_length(model, max_policies=max_policies, graph=graph, Q=Q)
+    optimal_return = float(graph.roots_prob @ Q[0].max(axis=1))
+    details = {"reward_memory": reward, "transition_memory": transition,
+               "policy_memory": policy, "value_memory": value, "credit_assignment": credit}
+    return LengthReport(reward.length, transition.length, max(reward.length, transition.length),
+                        policy.length, value.length, credit.length, credit.exact,
+                        optimal_return, "scalable", details)
