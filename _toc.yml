@@ -1,6 +1,10 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: Definitions
+    chapters:
+      - file: notebooks/02_memory_lengths
+      - file: notebooks/03_credit_assignment
   - caption: The tasks
     chapters:
       - file: notebooks/01_tmaze
