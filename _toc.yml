@@ -5,6 +5,7 @@ parts:
     chapters:
       - file: notebooks/02_memory_lengths
       - file: notebooks/03_credit_assignment
+      - file: notebooks/04_table1
   - caption: The tasks
     chapters:
       - file: notebooks/01_tmaze
