@@ -1,0 +1,187 @@
+"""Command line: ``python -m memrl_core <command> ...`` (or ``memrl <command>``).
+
+Commands live in :data:`COMMANDS`; to add one, write one function that configures its
+subparser and returns the function that runs it, decorated with :func:`command`::
+
+    @command("lengths", "compute memory and credit-assignment lengths")
+    def _lengths(p: argparse.ArgumentParser) -> Callable[[argparse.Namespace], int]:
+        p.add_argument("--task")
+        return lambda args: ...
+
+``train`` options are generated from :class:`memrl_core.train.TrainConfig` (one ``--name`` per
+field, its help string and default); the agent's hyperparameters are set with repeated
+``--agent KEY=VALUE`` and listed, per algorithm, at the end of ``train --help``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import types
+import typing
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+Runner = Callable[[argparse.Namespace], int]
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], Runner]]] = {}
+
+
+def command(name: str, help: str):
+    """Register ``configure(parser) -> runner`` as the subcommand ``name``."""
+
+    def register(configure: Callable[[argparse.ArgumentParser], Runner]):
+        COMMANDS[name] = (help, configure)
+        return configure
+
+    return register
+
+
+def _field_type(tp: Any) -> tuple[Callable[[str], Any], bool]:
+    """argparse ``type`` for a dataclass field annotation, and whether ``None`` is allowed."""
+    args = typing.get_args(tp)
+    optional = (typing.get_origin(tp) in (typing.Union, types.UnionType)
+                and type(None) in args)
+    if optional:
+        tp = next(a for a in args if a is not type(None))
+    if tp is bool:
+        return _parse_bool, optional
+    if typing.get_origin(tp) is dict or tp is dict:
+        return _parse_json_object, optional
+    return tp, optional
+
+
+def _parse_bool(s: str) -> bool:
+    if s.lower() in ("1", "true", "yes"):
+        return True
+    if s.lower() in ("0", "false", "no"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
+
+
+def _parse_json_object(s: str) -> dict[str, Any]:
+    try:
+        value = json.loads(s)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {s!r} ({e})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {s!r}")
+    return value
+
+
+def _parse_agent_value(cfg_cls: type, key: str, raw: str) -> Any:
+    """``--agent KEY=VALUE``: the value parsed with the type of ``cfg_cls.KEY``."""
+    fields = {f.name: f for f in dataclasses.fields(cfg_cls)}
+    if key not in fields:
+        raise ValueError(f"--agent: unknown hyperparameter {key!r} for this algo; "
+                         f"allowed: {sorted(fields)}")
+    hints = typing.get_type_hints(cfg_cls)
+    if key == "hidden":
+        return tuple(int(h) for h in raw.split(","))
+    parse, optional = _field_type(hints[key])
+    if optional and raw.lower() == "none":
+        return None
+    return parse(raw)
+
+
+def agent_help() -> str:
+    """Every agent hyperparameter of every algorithm, with its default and help string."""
+    from memrl_core.agents import ALGOS
+
+    lines = ["agent hyperparameters (--agent KEY=VALUE, repeatable):"]
+    for algo, (_, cfg_cls) in ALGOS.items():
+        lines.append(f"  {algo}:")
+        for f in dataclasses.fields(cfg_cls):
+            default = ",".join(map(str, f.default)) if f.name == "hidden" else f.default
+            lines.append(f"    {f.name:<18} {f.metadata.get('help', '')} (default: {default})")
+    return "\n".join(lines)
+
+
+@command("train", "train one agent on one task (writes a run folder; resumes if it exists)")
+def _train(p: argparse.ArgumentParser) -> Runner:
+    from memrl_core.agents import ALGOS
+    from memrl_core.train import TrainConfig, train
+
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = agent_help()
+    p.add_argument("--run-dir", type=Path, required=True,
+                   help="run folder (config.json, log.csv, checkpoint.pt, done)")
+    p.add_argument("--no-progress", action="store_true", help="no tqdm progress bar")
+    hints = typing.get_type_hints(TrainConfig)
+    for f in dataclasses.fields(TrainConfig):
+        if f.name == "agent":
+            p.add_argument("--agent", action="append", default=[], metavar="KEY=VALUE",
+                           help="an agent hyperparameter overriding the paper's default, e.g. "
+                                "--agent lr=1e-3 --agent hidden=128,128 (repeatable; list below)")
+            continue
+        parse, _ = _field_type(hints[f.name])
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING \
+            else f.default
+        p.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, type=parse,
+                       default=default, metavar=f.name.upper(),
+                       help=f"{f.metadata['help']} (default: {default})".replace("%", "%%"))
+
+    def run(args: argparse.Namespace) -> int:
+        kwargs = {f.name: getattr(args, f.name) for f in dataclasses.fields(TrainConfig)
+                  if f.name != "agent"}
+        if kwargs["algo"] not in ALGOS:
+            raise ValueError(f"--algo must be one of {tuple(ALGOS)}, got {kwargs['algo']!r}")
+        agent: dict[str, Any] = {}
+        for item in args.agent:
+            key, sep, raw = item.partition("=")
+            if not sep:
+                raise ValueError(f"--agent expects KEY=VALUE, got {item!r}")
+            agent[key] = _parse_agent_value(ALGOS[kwargs["algo"]][1], key, raw)
+        config = TrainConfig(**kwargs, agent=agent)
+        result = train(config, args.run_dir, progress=not args.no_progress)
+        final = result.final
+        print(f"{result.run_dir}: episodes {int(final['episodes'])}, "
+              f"eval_return {final['eval_return']:.4f}, eval_success {final['eval_success']:.3f}")
+        return 0
+
+    return run
+
+
+@command("reproduce", "run an experiment's sweep (resumable, parallel); write results/")
+def _reproduce(p: argparse.ArgumentParser) -> Runner:
+    from memrl_core.experiments import EXPERIMENTS, reproduce
+
+    p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
+                   help=f"one or more of {', '.join(EXPERIMENTS)}, or all")
+    p.add_argument("--budget", choices=("quick", "full"), default="quick",
+                   help="quick (seconds, CI) or full (the committed results) (default: quick)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="parallel training processes, one torch thread each (default: 2)")
+
+    def run(args: argparse.Namespace) -> int:
+        names = list(EXPERIMENTS) if args.experiments == ["all"] else args.experiments
+        return 1 if reproduce(names, args.budget, args.workers) else 0
+
+    return run
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:
+    parser = argparse.ArgumentParser(
+        prog="python -m memrl_core",
+        description="Memory and credit assignment in RL (Ni et al. 2023), at small scale.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    runners: dict[str, Runner] = {}
+    for name, (help_text, configure) in COMMANDS.items():
+        runners[name] = configure(sub.add_parser(name, help=help_text, description=help_text))
+    return parser, runners
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` and run the command; a bad option exits with status 2 and a message."""
+    parser, runners = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return runners[args.command](args)
+    except (ValueError, TypeError) as e:
+        parser.exit(2, f"{parser.prog} {args.command}: error: {e}\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""A small causal Transformer (GPT-2 style) sequence encoder (Ni et al. 2023, App. D.1, Table 3).
+
+``N`` blocks of ``H``-headed causal self-attention, width ``D = 128``, a sinusoidal positional
+encoding (Vaswani et al. 2017) added to the projected input, and one dropout rate (0.1) on the
+embedding, the residual branches and the attention weights. Pre-LayerNorm blocks as in GPT-2:
+
+    u_0 = Dropout(W_in x_t + PE(t))
+    u'  = u + Dropout(Attn(LN(u)))          Attn_causal: softmax(Q K^T / sqrt(D/H) + M) V
+    u'' = u' + Dropout(MLP(LN(u')))         MLP: Linear(D, 4D) GELU Linear(4D, D)
+    z_t = LN(u_N)
+
+``SeqEncoder`` contract (shared with :mod:`memrl_core.models.lstm`): ``forward(x [B, T, F], mask)
+-> [B, T, D]``; ``initial_state(batch_size)``; ``step(x_t [B, F], state) -> (z_t [B, D], state)``
+with a key/value cache (each step attends to the cached keys/values of all earlier steps), equal
+to ``forward`` to 1e-5 in ``eval()`` mode. Padding is on the right, so the causal mask already
+hides it from valid steps; outputs at ``mask = False`` are set to zero. Attention runs through
+``torch.nn.functional.scaled_dot_product_attention`` (fused kernels where available).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+# one (keys, values) pair per block, each [B, H, t, D/H]; and the number t of steps seen
+GPTState = tuple[int, list[tuple[torch.Tensor, torch.Tensor]]]
+
+
+def sinusoidal_positions(length: int, dim: int) -> torch.Tensor:
+    """``PE[t, 2i] = sin(t / 10000^(2i/dim))``, ``PE[t, 2i+1] = cos(...)`` for ``t < length``."""
+    pos = torch.arange(length, dtype=torch.float32).unsqueeze(1)
+    freq = torch.exp(torch.arange(0, dim, 2, dtype=torch.float32) * (-math.log(10000.0) / dim))
+    pe = torch.zeros(length, dim)
+    pe[:, 0::2] = torch.sin(pos * freq)
+    pe[:, 1::2] = torch.cos(pos * freq[: dim // 2])
+    return pe
+
+
+class Dropout(nn.Module):
+    """Inverted dropout, ``x * keep / (1 - p)``, drawing 16 random bits per element: CPU
+    ``bernoulli_`` is slow and a dropout call cost more than a matmul here. The drop probability
+    is ``p`` rounded to a multiple of ``2^-16`` (0.1 -> 0.100006)."""
+
+    def __init__(self, p: float) -> None:
+        super().__init__()
+        self.p = p
+        self.threshold = round(p * 65536) - 32768  # int16 bits below this are dropped
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.training or self.p == 0.0:
+            return x
+        n = x.numel()
+        bits = torch.randint(-(2**63), 2**63 - 1, ((n + 3) // 4,), dtype=torch.int64,
+                             device=x.device).view(torch.int16)[:n]
+        keep = (bits >= self.threshold).view(x.shape)
+        return x * keep * (1.0 / (1.0 - self.p))
+
+
+class CausalSelfAttention(nn.Module):
+    """``H``-headed attention of each step to itself and the steps before it."""
+
+    def __init__(self, dim: int, heads: int, dropout: float) -> None:
+        super().__init__()
+        self.heads, self.dropout = heads, dropout
+        self.qkv = nn.Linear(dim, 3 * dim)
+        self.proj = nn.Linear(dim, dim)
+
+    def _split(self, u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        B, T, D = u.shape
+        q, k, v = self.qkv(u).view(B, T, 3, self.heads, D // self.heads).permute(2, 0, 3, 1, 4)
+        return q, k, v  # each [B, H, T, D/H]
+
+    def _merge(self, y: torch.Tensor) -> torch.Tensor:
+        B, H, T, d = y.shape
+        return self.proj(y.transpose(1, 2).reshape(B, T, H * d))
+
+    def forward(self, u: torch.Tensor) -> torch.Tensor:
+        q, k, v = self._split(u)
+        p = self.dropout if self.training else 0.0
+        return self._merge(F.scaled_dot_product_attention(q, k, v, dropout_p=p, is_causal=True))
+
+    def step(
+        self, u_t: torch.Tensor, cache: tuple[torch.Tensor, torch.Tensor]
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """One new step ``u_t [B, 1, D]`` attends to the cache and itself (no mask needed)."""
+        q, k, v = self._split(u_t)
+        k, v = torch.cat([cache[0], k], dim=2), torch.cat([cache[1], v], dim=2)
+        p = self.dropout if self.training else 0.0
+        return self._merge(F.scaled_dot_product_attention(q, k, v, dropout_p=p)), (k, v)
+
+
+class Block(nn.Module):
+    """Pre-LN Transformer block: ``u + Attn(LN u)``, then ``u + MLP(LN u)``, dropout on both."""
+
+    def __init__(self, dim: int, heads: int, dropout: float) -> None:
+        super().__init__()
+        self.ln1, self.ln2 = nn.LayerNorm(dim), nn.LayerNorm(dim)
+        self.attn = CausalSelfAttention(dim, heads, dropout)
+        self.mlp = nn.Sequential(nn.Linear(dim, 4 * dim), nn.GELU(), nn.Linear(4 * dim, dim))
+        self.drop = Dropout(dropout)
+
+    def forward(self, u: torch.Tensor) -> torch.Tensor:
+        u = u + self.drop(self.attn(self.ln1(u)))
+        return u + self.drop(self.mlp(self.ln2(u)))
+
+    def step(self, u_t: torch.Tensor, cache: tuple[torch.Tensor, torch.Tensor]):
+        a, cache = self.attn.step(self.ln1(u_t), cache)
+        u_t = u_t + self.drop(a)
+        return u_t + self.drop(self.mlp(self.ln2(u_t))), cache
+
+
+class GPTEncoder(nn.Module):
+    """``N`` causal blocks over ``Dropout(W_in x + PE)``; sequences up to ``max_len`` steps."""
+
+    def __init__(
+        self,
+        input_dim: int,
+        hidden_size: int = 128,
+        num_layers: int = 1,
+        num_heads: int = 1,
+        dropout: float = 0.1,
+        max_len: int = 4096,
+    ) -> None:
+        super().__init__()
+        if min(input_dim, hidden_size, num_layers, num_heads, max_len) < 1:
+            raise ValueError("input_dim, hidden_size, num_layers, num_heads and max_len must be "
+                             f">= 1, got {input_dim}, {hidden_size}, {num_layers}, {num_heads}, "
+                             f"{max_len}")
+        if hidden_size % num_heads:
+            raise ValueError(f"num_heads={num_heads} must divide hidden_size={hidden_size}")
+        if not 0.0 <= dropout < 1.0:
+            raise ValueError(f"dropout must be in [0, 1), got {dropout}")
+        self.inp = nn.Linear(input_dim, hidden_size)
+        self.register_buffer("pe", sinusoidal_positions(max_len, hidden_size), persistent=False)
+        self.drop = Dropout(dropout)
+        self.blocks = nn.ModuleList(Block(hidden_size, num_heads, dropout)
+                                    for _ in range(num_layers))
+        self.ln_f = nn.LayerNorm(hidden_size)
+        self.num_heads, self.max_len, self.out_dim = num_heads, max_len, hidden_size
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        T = x.shape[1]
+        if T > self.max_len:
+            raise ValueError(f"sequence length {T} exceeds max_len={self.max_len}")
+        u = self.drop(self.inp(x) + self.pe[:T])
+        for block in self.blocks:
+            u = block(u)
+        z = self.ln_f(u)
+        return z if mask is None else z * mask.unsqueeze(-1).to(z.dtype)
+
+    def initial_state(self, batch_size: int) -> GPTState:
+        """Empty key/value caches ``[B, H, 0, D/H]`` for every block, at position 0."""
+        d = self.out_dim // self.num_heads
+        empty = self.pe.new_zeros(batch_size, self.num_heads, 0, d)
+        return 0, [(empty, empty) for _ in self.blocks]
+
+    def step(self, x_t: torch.Tensor, state: GPTState) -> tuple[torch.Tensor, GPTState]:
+        t, caches = state
+        if t >= self.max_len:
+            raise ValueError(f"step {t + 1} exceeds max_len={self.max_len}")
+        u = self.drop(self.inp(x_t) + self.pe[t]).unsqueeze(1)
+        new_caches = []
+        for block, cache in zip(self.blocks, caches, strict=True):
+            u, cache = block.step(u, cache)
+            new_caches.append(cache)
+        return self.ln_f(u).squeeze(1), (t + 1, new_caches)

@@ -1,0 +1,48 @@
+"""LSTM sequence encoder (Ni et al. 2023, App. D.1, Table 2: hidden size 128, 1, 2 or 4 layers).
+
+``SeqEncoder`` contract (shared with :mod:`memrl_core.models.gpt`):
+
+* ``forward(x [B, T, F], mask [B, T] bool | None) -> z [B, T, D]``: the whole sequence; ``z_t``
+  depends on ``x_1 .. x_t`` only.
+* ``initial_state(batch_size) -> state``; ``step(x_t [B, F], state) -> (z_t [B, D], state)``:
+  the same map one step at a time, for acting. ``step`` fed ``x_1 .. x_T`` returns the ``z_t`` of
+  ``forward`` (tested to 1e-5).
+* ``out_dim``: ``D``.
+
+Padding is always on the right (episodes start at ``t = 1``), so with a causal model the padded
+steps never influence the valid ones: ``mask`` is accepted for the contract and outputs at
+``mask = False`` positions are set to zero.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+LSTMState = tuple[torch.Tensor, torch.Tensor]
+
+
+class LSTMEncoder(nn.Module):
+    """``z_t = h_t`` of a stacked LSTM (Hochreiter and Schmidhuber 1997) over ``x_1 .. x_t``."""
+
+    def __init__(self, input_dim: int, hidden_size: int = 128, num_layers: int = 1) -> None:
+        super().__init__()
+        if input_dim < 1 or hidden_size < 1 or num_layers < 1:
+            raise ValueError(f"input_dim, hidden_size and num_layers must be >= 1, got "
+                             f"{input_dim}, {hidden_size}, {num_layers}")
+        self.lstm = nn.LSTM(input_dim, hidden_size, num_layers, batch_first=True)
+        self.out_dim = hidden_size
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        z, _ = self.lstm(x)
+        return z if mask is None else z * mask.unsqueeze(-1).to(z.dtype)
+
+    def initial_state(self, batch_size: int) -> LSTMState:
+        """``(h_0, c_0)``, zeros of shape ``[num_layers, batch_size, hidden_size]``."""
+        p = next(self.parameters())
+        shape = (self.lstm.num_layers, batch_size, self.lstm.hidden_size)
+        return torch.zeros(shape, device=p.device), torch.zeros(shape, device=p.device)
+
+    def step(self, x_t: torch.Tensor, state: LSTMState) -> tuple[torch.Tensor, LSTMState]:
+        z, state = self.lstm(x_t.unsqueeze(1), state)
+        return z.squeeze(1), state

@@ -1,0 +1,452 @@
+"""The training loop: collect, update, evaluate, log, checkpoint, resume (Ni et al. 2023, Sec. 5).
+
+``train(TrainConfig(...), run_dir)`` runs one agent on one task with one seed and writes:
+
+* ``config.json``: ``{"config": the TrainConfig, "agent_config", "model_config", "seed",
+  "versions": python/torch/numpy/gymnasium/memrl_core, "device", "hardware"}``;
+* ``log.csv``: one row per evaluation, columns :data:`LOG_COLUMNS` then the agent's losses
+  (means since the previous row; ``nan`` in the row before any update);
+* ``checkpoint.pt``: everything the run needs to go on, written after every evaluation
+  atomically (a temporary file, then ``os.replace``);
+* ``done``: an empty marker, last.
+
+Calling ``train`` again on the same folder returns at once if ``done`` is there, or resumes
+from ``checkpoint.pt``: on CPU with the same config a run killed at any moment (even ``kill -9``)
+ends with the same ``log.csv`` as an uninterrupted one, ``wall_s`` aside. That holds because
+each collection round ``i`` re-seeds its environments from ``(seed, i)`` and the checkpoint
+holds the networks, optimiser, replay, counters and the numpy/torch random states.
+
+The loop (whole-episode replay, Sec. 5): rounds of ``num_envs`` episodes played together in a
+vector environment (``gymnasium.make_vec``; the T-Mazes step all of them in numpy), then
+``updates_per_step`` gradient updates per environment step collected (paper: 0.25), each on
+``batch_size`` sequences sampled uniformly over the stored episodes. Every ``eval_every``
+episodes (and before the first, and at the end) the greedy policy plays ``eval_episodes``
+episodes: ``eval_return`` is their mean return, ``eval_success`` the fraction with
+``info["success"]`` (``nan`` if the task has no such key).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import memrl_core
+from memrl_core.agents import ALGOS, NonFiniteError, SequenceAgent
+from memrl_core.models.history import EMBEDDERS, ENCODERS, ModelConfig
+from memrl_core.replay import EpisodicReplay
+
+LOG_COLUMNS = ("env_steps", "episodes", "updates", "eval_return", "eval_success",
+               "train_return", "wall_s")
+METRICS = {
+    "ddqn": ("critic_loss", "q_mean", "grad_norm"),
+    "sac_discrete": ("critic_loss", "actor_loss", "entropy", "grad_norm"),
+    "td3": ("critic_loss", "actor_loss", "grad_norm"),
+}
+_MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
+
+
+@dataclass
+class TrainConfig:
+    """One training run. Budgets: the run stops when either is reached (0 = no limit)."""
+
+    env: str = field(default="memrl/PassiveTMaze-v0", metadata={"help": "Gymnasium env id"})
+    T: int | None = field(default=None, metadata={
+        "help": "episode length T, passed to the env as kwarg T (T-Mazes)"})
+    env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
+        "help": "other env kwargs, as JSON, e.g. '{\"T\": 50}'"})
+    algo: str = field(default="ddqn", metadata={"help": "ddqn | sac_discrete | td3"})
+    encoder: str = field(default="lstm", metadata={"help": "sequence model: lstm | gpt"})
+    layers: int = field(default=1, metadata={"help": "LSTM/GPT layers (paper: 1, 2, 4)"})
+    heads: int = field(default=1, metadata={"help": "GPT attention heads (paper: 1, 2, 4)"})
+    hidden_size: int = field(default=128, metadata={"help": "sequence model width (paper: 128)"})
+    dropout: float = field(default=0.1, metadata={"help": "GPT dropout (paper: 0.1)"})
+    embedder: str = field(default="auto", metadata={
+        "help": "observation embedder: vector | pixel | auto (pixel for (C, H, W) obs)"})
+    obs_embed: int | None = field(default=None, metadata={
+        "help": "observation embedding size (default: paper's, 32 LSTM / 64 GPT / 100 pixel)"})
+    act_embed: int | None = field(default=None, metadata={
+        "help": "action embedding size, 0 = none (default: paper's, 16 / 64 / 0 pixel)"})
+    agent: dict[str, Any] = field(default_factory=dict, metadata={
+        "help": "agent hyperparameters overriding the paper's defaults, e.g. {\"lr\": 1e-3}"})
+    seed: int = field(default=0, metadata={"help": "random seed (networks, env, replay)"})
+    num_episodes: int = field(default=1000, metadata={
+        "help": "episode budget (0 = none); epsilon decays over a fraction of it"})
+    env_steps: int = field(default=0, metadata={"help": "environment-step budget (0 = none)"})
+    eval_every: int = field(default=50, metadata={"help": "episodes between evaluations"})
+    eval_episodes: int = field(default=10, metadata={"help": "greedy episodes per evaluation"})
+    updates_per_step: float = field(default=0.25, metadata={
+        "help": "gradient updates per environment step (paper: 0.25)"})
+    num_envs: int = field(default=8, metadata={"help": "episodes collected together per round"})
+    learning_starts: int = field(default=1, metadata={
+        "help": "episodes stored before the first update"})
+    buffer_size: int = field(default=1_000_000, metadata={
+        "help": "replay capacity in steps (paper: 1e6)"})
+    context: int = field(default=0, metadata={
+        "help": "train on windows of this many steps (0 = whole episodes, paper's T-Mazes)"})
+    horizon: int | None = field(default=None, metadata={
+        "help": "longest episode (default: T, or the env's max_episode_steps)"})
+    target_return: float | None = field(default=None, metadata={
+        "help": "stop early once an evaluation's mean return reaches this value"})
+    device: str = field(default="auto", metadata={"help": "auto (cuda if present) | cpu | cuda"})
+    threads: int = field(default=0, metadata={
+        "help": "torch CPU threads (0 = auto: 1, measured fastest for these small models)"})
+
+    def model_config(self) -> ModelConfig:
+        return ModelConfig(**{k: getattr(self, k) for k in _MODEL_FIELDS})
+
+    def agent_config(self) -> Any:
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {tuple(ALGOS)}, got {self.algo!r}")
+        cfg_cls = ALGOS[self.algo][1]
+        names = {f.name for f in dataclasses.fields(cfg_cls)}
+        unknown = sorted(set(self.agent) - names)
+        if unknown:
+            raise ValueError(f"agent: unknown {self.algo} hyperparameter(s) {unknown}; "
+                             f"allowed: {sorted(names)}")
+        kwargs = dict(self.agent)
+        if "hidden" in kwargs:
+            kwargs["hidden"] = tuple(int(h) for h in kwargs["hidden"])
+        cfg = cfg_cls(**kwargs)
+        cfg.validate()
+        return cfg
+
+    def env_kwargs_full(self) -> dict[str, Any]:
+        kwargs = dict(self.env_kwargs)
+        if self.T is not None:
+            kwargs["T"] = self.T
+        return kwargs
+
+    def validate(self) -> int:
+        """Check every option before any work; return the horizon. Raises ``ValueError``."""
+        if self.encoder not in ENCODERS:
+            raise ValueError(f"encoder must be one of {ENCODERS}, got {self.encoder!r}")
+        if self.embedder not in EMBEDDERS:
+            raise ValueError(f"embedder must be one of {EMBEDDERS}, got {self.embedder!r}")
+        self.model_config().validate()
+        agent_cfg = self.agent_config()
+        for name in ("num_episodes", "env_steps", "learning_starts", "context", "threads"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.num_episodes == 0 and self.env_steps == 0:
+            raise ValueError("set a budget: num_episodes > 0 or env_steps > 0")
+        for name in ("eval_every", "eval_episodes", "num_envs", "buffer_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not self.updates_per_step >= 0 or not math.isfinite(self.updates_per_step):
+            raise ValueError(f"updates_per_step must be >= 0, got {self.updates_per_step}")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
+        if self.device == "cuda" and not torch.cuda.is_available():
+            raise ValueError("device='cuda' but CUDA is not available")
+        try:
+            spec = gym.spec(self.env)
+        except gym.error.Error as e:
+            raise ValueError(f"env: unknown environment id {self.env!r} ({e})") from None
+        env = gym.make(self.env, **self.env_kwargs_full())  # the env checks its own kwargs
+        try:
+            horizon = self.horizon or spec.max_episode_steps or getattr(env.unwrapped, "T", None)
+            if horizon is None or horizon < 1:
+                raise ValueError(f"horizon: cannot tell the episode length of {self.env!r}; "
+                                 "set horizon (>= 1)")
+            ALGOS[self.algo][0](env.observation_space, env.action_space, self.model_config(),
+                                agent_cfg, horizon)  # checks the spaces suit the algorithm
+        finally:
+            env.close()
+        return int(horizon)
+
+
+@dataclass
+class TrainResult:
+    """What ``train`` leaves: the run folder and its log rows (one dict per evaluation)."""
+
+    run_dir: Path
+    log: list[dict[str, float]]
+
+    @property
+    def final(self) -> dict[str, float]:
+        return self.log[-1]
+
+
+def read_log(run_dir: str | Path) -> list[dict[str, float]]:
+    """The rows of ``run_dir/log.csv`` as floats."""
+    with open(Path(run_dir) / "log.csv", newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _seed(*key: int) -> int:
+    """A 31-bit seed derived from ``key`` (independent streams for rounds and evaluations)."""
+    return int(np.random.SeedSequence(list(key)).generate_state(1)[0] >> 1)
+
+
+def _atomic_write(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def play(
+    agent: SequenceAgent, envs: gym.vector.VectorEnv, seed: int, greedy: bool
+) -> list[dict[str, Any]]:
+    """Play one episode in each sub-environment of ``envs`` (reset with ``seed``), all together.
+
+    Returns per sub-env ``{"obs" [n+1, ...], "actions" [n, ...], "rewards" [n], "terminated"
+    [n], "success"}``. Sub-envs that finish early keep being stepped (their later steps are
+    dropped) until all have finished.
+    """
+    N, device = envs.num_envs, agent.device
+    obs, _ = envs.reset(seed=seed)
+    state = agent.initial_state(N)
+    prev = torch.zeros(N, agent.history.action_dim, device=device)
+    obs_l, act_l, rew_l, term_l = [obs], [], [], []
+    length = np.zeros(N, np.int64)
+    success = np.full(N, np.nan)
+    alive = np.ones(N, bool)
+    while alive.any():
+        o = torch.as_tensor(obs, device=device)
+        a, state = agent.act(o.float() if o.dtype == torch.float64 else o, prev, state, greedy)
+        a_np = a.cpu().numpy()
+        obs, r, term, trunc, info = envs.step(a_np)
+        obs_l.append(obs)
+        act_l.append(a_np)
+        rew_l.append(r)
+        term_l.append(term)
+        done = alive & (term | trunc)
+        if "success" in info:
+            has = info.get("_success", np.ones(N, bool))
+            success = np.where(done & has, np.asarray(info["success"], float), success)
+        length[alive] += 1
+        alive &= ~done
+        prev = agent.action_features(a)
+    obs_a, act_a, rew_a, term_a = (np.stack(x) for x in (obs_l, act_l, rew_l, term_l))
+    return [{"obs": obs_a[: length[i] + 1, i], "actions": act_a[: length[i], i],
+             "rewards": rew_a[: length[i], i].astype(np.float64),
+             "terminated": term_a[: length[i], i].astype(bool), "success": success[i]}
+            for i in range(N)]
+
+
+def _versions() -> dict[str, str]:
+    return {"python": platform.python_version(), "torch": torch.__version__,
+            "numpy": np.__version__, "gymnasium": gym.__version__,
+            "memrl_core": memrl_core.__version__}
+
+
+def _hardware(device: torch.device) -> dict[str, Any]:
+    hw: dict[str, Any] = {"machine": platform.machine(), "processor": platform.processor(),
+                          "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+                          "platform": platform.platform()}
+    if device.type == "cuda":
+        hw["gpu"] = torch.cuda.get_device_name(device)
+    return hw
+
+
+def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> TrainResult:
+    """Run (or resume, or return the finished) ``config`` in ``run_dir`` (module docstring).
+
+    Raises ``ValueError`` on a bad option before any work, and :class:`NonFiniteError` if a
+    loss or gradient becomes NaN/Inf (``checkpoint.pt`` then still holds the last good state).
+    """
+    horizon = config.validate()
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if (run_dir / "done").exists():
+        return TrainResult(run_dir, read_log(run_dir))
+    device = resolve_device(config.device)
+    torch.set_num_threads(config.threads or 1)
+    cfg_dict = dataclasses.asdict(config)
+    meta_path = run_dir / "config.json"
+    if meta_path.exists():
+        saved = json.loads(meta_path.read_text())["config"]
+        if saved != json.loads(json.dumps(cfg_dict)):
+            raise ValueError(f"{run_dir} holds a run of a different config; use a new run_dir")
+    else:
+        meta = {"config": cfg_dict, "seed": config.seed,
+                "agent_config": dataclasses.asdict(config.agent_config()),
+                "model_config": dataclasses.asdict(config.model_config()),
+                "horizon": horizon, "versions": _versions(), "device": str(device),
+                "hardware": _hardware(device), "command": sys.argv}
+        _atomic_write(meta_path, lambda p: p.write_text(json.dumps(meta, indent=2)))
+    return _Run(config, horizon, device, run_dir).run(progress)
+
+
+class _Run:
+    """The state of one run and its loop; :func:`train` is the public entry."""
+
+    def __init__(self, config: TrainConfig, horizon: int, device: torch.device, run_dir: Path):
+        self.cfg, self.run_dir, self.device = config, run_dir, device
+        kwargs = config.env_kwargs_full()
+        self.envs = gym.make_vec(config.env, config.num_envs, **kwargs)
+        self.eval_envs = gym.make_vec(config.env, config.eval_episodes, **kwargs)
+        obs_space = self.envs.single_observation_space
+        act_space = self.envs.single_action_space
+        torch.manual_seed(config.seed)
+        agent_cls = ALGOS[config.algo][0]
+        self.agent: SequenceAgent = agent_cls(obs_space, act_space, config.model_config(),
+                                              config.agent_config(), horizon, device)
+        discrete = isinstance(act_space, gym.spaces.Discrete)
+        self.replay = EpisodicReplay(
+            config.buffer_size, obs_space.shape, obs_space.dtype,
+            () if discrete else act_space.shape, np.int64 if discrete else np.float32)
+        self.rng = np.random.default_rng(_seed(config.seed, 1))
+        self.metrics = METRICS[config.algo]
+        self.episodes = self.env_steps = self.updates = self.rounds = 0
+        self.credit = 0.0  # updates owed to the steps collected
+        self.wall = 0.0
+        self.rows: list[dict[str, float]] = []
+        self.sums: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+        self.train_returns: list[float] = []
+
+    # -- checkpoint ---------------------------------------------------------------------
+    def state(self) -> dict[str, Any]:
+        return {"agent": self.agent.full_state_dict(), "replay": self.replay.state_dict(),
+                "rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "cuda_rng": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else [],
+                "counters": (self.episodes, self.env_steps, self.updates, self.rounds,
+                             self.credit, self.wall),
+                "rows": self.rows, "sums": self.sums, "counts": self.counts,
+                "train_returns": self.train_returns}
+
+    def load(self, s: dict[str, Any]) -> None:
+        self.agent.load_full_state_dict(s["agent"])
+        self.replay.load_state_dict(s["replay"])
+        self.rng.bit_generator.state = s["rng"]
+        torch.set_rng_state(s["torch_rng"])
+        if s["cuda_rng"]:
+            torch.cuda.set_rng_state_all(s["cuda_rng"])
+        (self.episodes, self.env_steps, self.updates, self.rounds, self.credit,
+         self.wall) = s["counters"]
+        self.rows, self.sums, self.counts = s["rows"], s["sums"], s["counts"]
+        self.train_returns = s["train_returns"]
+
+    def checkpoint(self) -> None:
+        _atomic_write(self.run_dir / "checkpoint.pt", lambda p: torch.save(self.state(), p))
+
+    def write_log(self) -> None:
+        cols = [*LOG_COLUMNS, *self.metrics]
+
+        def write(p: Path) -> None:
+            with open(p, "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=cols)
+                w.writeheader()
+                w.writerows({k: repr(float(r[k])) for k in cols} for r in self.rows)
+
+        _atomic_write(self.run_dir / "log.csv", write)
+
+    # -- loop ---------------------------------------------------------------------------
+    def finished(self) -> bool:
+        c = self.cfg
+        return ((c.num_episodes > 0 and self.episodes >= c.num_episodes)
+                or (c.env_steps > 0 and self.env_steps >= c.env_steps)
+                or (c.target_return is not None and bool(self.rows)
+                    and self.rows[-1]["eval_return"] >= c.target_return))
+
+    def progress_fraction(self) -> float:
+        c = self.cfg
+        fr = [self.episodes / c.num_episodes] if c.num_episodes else []
+        fr += [self.env_steps / c.env_steps] if c.env_steps else []
+        return min(1.0, max(fr))
+
+    def evaluate(self) -> None:
+        eps = play(self.agent, self.eval_envs, _seed(self.cfg.seed, 2, len(self.rows)),
+                   greedy=True)
+        row = {"env_steps": self.env_steps, "episodes": self.episodes, "updates": self.updates,
+               "eval_return": float(np.mean([e["rewards"].sum(dtype=np.float64) for e in eps])),
+               "eval_success": float(np.mean([e["success"] for e in eps])),
+               "train_return": (float(np.mean(self.train_returns)) if self.train_returns
+                                else math.nan)}
+        for k in self.metrics:
+            row[k] = self.sums[k] / self.counts[k] if self.counts.get(k) else math.nan
+        row["wall_s"] = self.wall
+        self.rows.append(row)
+        self.sums, self.counts, self.train_returns = {}, {}, []
+
+    def collect_and_update(self) -> None:
+        c = self.cfg
+        self.agent.set_progress(self.progress_fraction())
+        eps = play(self.agent, self.envs, _seed(c.seed, 0, self.rounds), greedy=False)
+        self.rounds += 1
+        next_eval = (self.episodes // c.eval_every + 1) * c.eval_every
+        n = min(len(eps), next_eval - self.episodes)
+        if c.num_episodes:
+            n = min(n, c.num_episodes - self.episodes)
+        for e in eps[:n]:
+            self.replay.add_episode(e["obs"], e["actions"], e["rewards"], e["terminated"])
+            self.train_returns.append(float(e["rewards"].sum(dtype=np.float64)))
+            steps = len(e["actions"])
+            self.episodes += 1
+            self.env_steps += steps
+            self.credit += c.updates_per_step * steps
+        if len(self.replay) < c.learning_starts:
+            self.credit = 0.0
+            return
+        context = c.context or None
+        bs = self.agent.cfg.batch_size
+        while self.credit >= 1.0:
+            batch = self.replay.sample(bs, self.rng, context).to(self.device)
+            try:
+                out = self.agent.update(batch)
+            except NonFiniteError as e:
+                raise NonFiniteError(
+                    f"{e}. Run stopped at update {self.updates + 1} (episode {self.episodes}); "
+                    f"{self.run_dir / 'checkpoint.pt'} keeps the last good state") from None
+            for k, v in out.items():
+                self.sums[k] = self.sums.get(k, 0.0) + v
+                self.counts[k] = self.counts.get(k, 0) + 1
+            self.updates += 1
+            self.credit -= 1.0
+
+    def run(self, progress: bool) -> TrainResult:
+        from tqdm.auto import tqdm
+
+        ckpt = self.run_dir / "checkpoint.pt"
+        if ckpt.exists():
+            self.load(torch.load(ckpt, weights_only=False))
+        else:
+            t0 = time.perf_counter()
+            self.evaluate()
+            self.wall += time.perf_counter() - t0
+            self.checkpoint()
+        self.write_log()  # drops any row written after the checkpoint by a killed run
+        total = self.cfg.num_episodes or None
+        bar = tqdm(total=total, initial=self.episodes, disable=not progress, unit="ep",
+                   desc=f"{self.cfg.algo}/{self.cfg.encoder} seed {self.cfg.seed}")
+        try:
+            while not self.finished():
+                t0 = time.perf_counter()
+                before = self.episodes
+                self.collect_and_update()
+                due = self.episodes % self.cfg.eval_every == 0 or self.finished()
+                if due:
+                    self.evaluate()
+                self.wall += time.perf_counter() - t0
+                bar.update(self.episodes - before)
+                if due:
+                    self.rows[-1]["wall_s"] = self.wall
+                    self.checkpoint()
+                    self.write_log()
+                    bar.set_postfix(eval_return=f"{self.rows[-1]['eval_return']:.3f}")
+        finally:
+            bar.close()
+            self.envs.close()
+            self.eval_envs.close()
+        (self.run_dir / "done").touch()
+        return TrainResult(self.run_dir, read_log(self.run_dir))

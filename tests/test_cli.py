@@ -1,0 +1,53 @@
+"""The command line: every option in --help, clear errors before any work, a tiny run."""
+
+import dataclasses
+
+import pytest
+
+from memrl_core.__main__ import COMMANDS, main
+from memrl_core.agents import ALGOS
+from memrl_core.train import TrainConfig, read_log
+
+
+def test_help_lists_every_option(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for f in dataclasses.fields(TrainConfig):
+        assert f"--{f.name.replace('_', '-')}" in out
+    for _, cfg_cls in ALGOS.values():
+        for f in dataclasses.fields(cfg_cls):
+            assert f"    {f.name} " in out
+    assert "train" in COMMANDS
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--env", "memrl/NoSuchMaze-v0"], "unknown environment id 'memrl/NoSuchMaze-v0'"),
+    (["--encoder", "rnn"], "encoder must be one of ('lstm', 'gpt'), got 'rnn'"),
+    (["--num-episodes", "-3"], "num_episodes must be >= 0, got -3"),
+    (["--algo", "ppo"], "--algo must be one of"),
+    (["--agent", "gamma=2"], "gamma must be in [0, 1], got 2.0"),
+    (["--agent", "nope=1"], "unknown hyperparameter 'nope'"),
+])
+def test_bad_options_fail_before_any_work(tmp_path, capsys, argv, message):
+    run_dir = tmp_path / "run"
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--run-dir", str(run_dir), "--T", "6", *argv])
+    assert e.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not run_dir.exists()
+
+
+def test_train_command_writes_a_run(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    code = main(["train", "--run-dir", str(run_dir), "--env", "memrl/PassiveTMaze-v0",
+                 "--T", "5", "--encoder", "gpt", "--seed", "3", "--num-episodes", "16",
+                 "--eval-every", "8", "--eval-episodes", "2", "--agent", "hidden=32,32",
+                 "--agent", "lr=1e-3", "--no-progress", "--device", "cpu"])
+    assert code == 0
+    log = read_log(run_dir)
+    assert [r["episodes"] for r in log] == [0, 8, 16]
+    assert [r["env_steps"] for r in log] == [0, 40, 80]
+    assert "episodes 16" in capsys.readouterr().out
+    assert (run_dir / "done").exists()

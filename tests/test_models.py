@@ -1,0 +1,121 @@
+"""The sequence encoders' contract: incremental form = full forward, causality, masks, PE."""
+
+import math
+
+import gymnasium as gym
+import pytest
+import torch
+
+from memrl_core.models import (
+    GPTEncoder,
+    HistoryEncoder,
+    LSTMEncoder,
+    ModelConfig,
+    PixelEmbedder,
+    sinusoidal_positions,
+)
+from memrl_core.models.gpt import Dropout
+
+torch.set_num_threads(1)
+
+ENCODERS = [
+    ("lstm1", lambda: LSTMEncoder(12, 128, 1)),
+    ("lstm2", lambda: LSTMEncoder(12, 128, 2)),
+    ("gpt11", lambda: GPTEncoder(12, 128, 1, 1, 0.1, max_len=40)),
+    ("gpt22", lambda: GPTEncoder(12, 128, 2, 2, 0.1, max_len=40)),
+    ("gpt44", lambda: GPTEncoder(12, 128, 4, 4, 0.1, max_len=40)),
+]
+
+
+@pytest.mark.parametrize("make", [m for _, m in ENCODERS], ids=[n for n, _ in ENCODERS])
+def test_step_equals_forward(make):
+    torch.manual_seed(0)
+    enc = make().eval()
+    x = torch.randn(3, 30, 12)
+    with torch.no_grad():
+        z = enc(x)
+        state, ys = enc.initial_state(3), []
+        for t in range(30):
+            y, state = enc.step(x[:, t], state)
+            ys.append(y)
+    assert z.shape == (3, 30, 128)
+    assert torch.allclose(torch.stack(ys, 1), z, atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize("make", [m for _, m in ENCODERS], ids=[n for n, _ in ENCODERS])
+def test_causal_and_right_padding(make):
+    """z_t depends on x_1..x_t only, so right padding leaves the real steps unchanged and the
+    mask zeroes the padded ones."""
+    torch.manual_seed(1)
+    enc = make().eval()
+    x = torch.randn(2, 10, 12)
+    x2 = x.clone()
+    x2[:, 6:] = torch.randn(2, 4, 12)  # different "padding" after step 6
+    mask = torch.zeros(2, 10, dtype=torch.bool)
+    mask[:, :6] = True
+    with torch.no_grad():
+        z, z2 = enc(x, mask), enc(x2, mask)
+        short = enc(x[:, :6])
+    assert torch.allclose(z[:, :6], short, atol=1e-5)
+    assert torch.allclose(z2[:, :6], short, atol=1e-5)
+    assert (z[:, 6:] == 0).all()
+
+
+def test_sinusoidal_positions_formula():
+    d = 16
+    pe = sinusoidal_positions(50, d)
+    for t in (0, 1, 7, 49):
+        for i in range(d // 2):
+            angle = t / 10000 ** (2 * i / d)
+            assert pe[t, 2 * i].item() == pytest.approx(math.sin(angle), abs=1e-5)
+            assert pe[t, 2 * i + 1].item() == pytest.approx(math.cos(angle), abs=1e-5)
+
+
+def test_dropout_rate_and_scale():
+    torch.manual_seed(0)
+    drop = Dropout(0.1).train()
+    x = torch.ones(1_000_000)
+    y = drop(x)
+    dropped = (y == 0).float().mean().item()
+    assert abs(dropped - 0.1) < 0.002  # binomial sd 3e-4
+    assert torch.allclose(y[y != 0], torch.full_like(y[y != 0], 1 / 0.9))
+    assert torch.equal(drop.eval()(x), x)
+
+
+def test_gpt_too_long_and_bad_heads():
+    with pytest.raises(ValueError, match="num_heads=3 must divide hidden_size=128"):
+        GPTEncoder(4, 128, 1, 3)
+    enc = GPTEncoder(4, 128, 1, 1, max_len=5)
+    with pytest.raises(ValueError, match="max_len=5"):
+        enc(torch.zeros(1, 6, 4))
+
+
+def test_paper_embedding_sizes():
+    obs = gym.spaces.Box(-1, 1, (2,))
+    act = gym.spaces.Discrete(4)
+    lstm = HistoryEncoder(obs, act, ModelConfig(encoder="lstm"))
+    gpt = HistoryEncoder(obs, act, ModelConfig(encoder="gpt"))
+    # Table 2: obs 32 + act 16 into an LSTM of 128; Table 3: 64 + 64 into GPT of width 128
+    assert lstm.seq.lstm.input_size == 32 + 16 and lstm.seq.lstm.hidden_size == 128
+    assert gpt.seq.inp.in_features == 64 + 64 and gpt.out_dim == 128
+    z = gpt(torch.zeros(5, 7, 2), torch.zeros(5, 7, 4))
+    assert z.shape == (5, 7, 128)
+
+
+def test_pixel_embedder_on_random_images():
+    """Tables 2-3: channels (8, 16), kernel 2, stride 1 -> each conv shrinks H, W by 1; then
+    Linear to 100; no action embedding."""
+    torch.manual_seed(0)
+    emb = PixelEmbedder((3, 7, 5))
+    assert emb.fc[0].in_features == 16 * (7 - 2) * (5 - 2)
+    images = torch.rand(4, 6, 3, 7, 5)
+    y = emb(images)
+    assert y.shape == (4, 6, 100) and (y >= 0).all()
+    history = HistoryEncoder(gym.spaces.Box(0, 1, (3, 7, 5)), gym.spaces.Discrete(3),
+                             ModelConfig(encoder="gpt"))
+    assert history.pixel and history.act_embedder is None
+    assert history.seq.inp.in_features == 100
+    z = history(images, torch.zeros(4, 6, 3))
+    assert z.shape == (4, 6, 128)
+    with pytest.raises(ValueError, match="too small"):
+        PixelEmbedder((3, 2, 2))
