@@ -1,14 +1,17 @@
 format: jb-book
 root: book/intro
 parts:
-  - caption: Definitions
+  - caption: The tasks
+    chapters:
+      - file: notebooks/01_tmaze
+  - caption: Definitions, computed
     chapters:
       - file: notebooks/02_memory_lengths
       - file: notebooks/03_credit_assignment
       - file: notebooks/04_table1
-  - caption: The tasks
+  - caption: Agents
     chapters:
-      - file: notebooks/01_tmaze
+      - file: notebooks/09_agents
   - caption: Back matter
     chapters:
       - file: book/references
