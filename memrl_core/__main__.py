@@ -162,6 +162,47 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
     return run
 
 
+@command("lengths", "compute the memory and credit-assignment lengths of a Table 1 task")
+def _lengths(p: argparse.ArgumentParser) -> Runner:
+    from memrl_core.lengths import analyze
+    from memrl_core.lengths.tasks import TABLE1
+
+    p.add_argument("task", nargs="?",
+                   help="a Table 1 row with a finite model, or a unique prefix (see --list)")
+    p.add_argument("--T", type=int, nargs="+", default=[8], help="horizons (default: 8)")
+    p.add_argument("--method", choices=("auto", "exact", "scalable"), default="auto",
+                   help="brute force (exact), belief merging (scalable) or auto (default)")
+    p.add_argument("--witness", action="store_true", help="print each length's witness")
+    p.add_argument("--list", action="store_true", help="list the tasks and the paper's estimates")
+
+    def run(args: argparse.Namespace) -> int:
+        rows = {e.name.lower(): e for e in TABLE1 if e.has_model}
+        if args.list or args.task is None:
+            for e in TABLE1:
+                model = f"model, T >= {e.min_T}" if e.has_model else "no model"
+                print(f"{e.name:34s} paper: l_mem {e.paper_policy_memory:6s} "
+                      f"m^M {e.paper_memory:6s} c^M {e.paper_credit:6s} ({model})")
+            return 0
+        query = args.task.lower()
+        matches = [e for name, e in rows.items() if name.startswith(query)]
+        entry = rows.get(query) or (matches[0] if len(matches) == 1 else None)
+        if entry is None:
+            raise ValueError(f"task must be a Table 1 row with a model, one of "
+                             f"{sorted(e.name for e in rows.values())}; got {args.task!r}")
+        print(f"{entry.name} ({entry.model_note}) paper: l_mem(pi*) = "
+              f"{entry.paper_policy_memory}, m^M = {entry.paper_memory}, "
+              f"c^M = {entry.paper_credit}")
+        for T in args.T:
+            report = analyze(entry.model(T), method=args.method)
+            print(f"T = {T}: {report}")
+            if args.witness:
+                for name, result in report.details.items():
+                    print(f"  {name}: {result}")
+        return 0
+
+    return run
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:
     parser = argparse.ArgumentParser(
         prog="python -m memrl_core",
