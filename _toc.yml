@@ -12,6 +12,11 @@ parts:
   - caption: Agents
     chapters:
       - file: notebooks/09_agents
+  - caption: Experiments
+    chapters:
+      - file: notebooks/05_passive_tmaze
+      - file: notebooks/06_active_tmaze
+      - file: notebooks/07_pixel_tasks
   - caption: Back matter
     chapters:
       - file: book/references

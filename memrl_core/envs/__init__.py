@@ -57,3 +57,15 @@ for _id, _task, _part in occlusion_specs():
         entry_point="memrl_core.envs.occlusion:make_occluded",
         kwargs={"task": _task, "part": _part},
     )
+
+# --- Pixel tasks channels first, in [0, 1], as the CNN embedder reads them (issue 6, agents) ---
+gym.register(
+    id="memrl/PassiveVisualMatch-CHW-v0",
+    entry_point="memrl_core.envs.channels_first:make_channels_first",
+    kwargs={"task": "visual_match", "phase2_len": 60},
+)
+gym.register(
+    id="memrl/KeyToDoor-CHW-v0",
+    entry_point="memrl_core.envs.channels_first:make_channels_first",
+    kwargs={"task": "key_to_door", "phase2_len": 60},
+)

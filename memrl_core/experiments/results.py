@@ -1,0 +1,197 @@
+"""Results of an experiment on disk, and the paper's summary statistics of them.
+
+Layout (committed for the ``full`` budget; ``quick`` results go under the ignored ``runs/``)::
+
+    results/<experiment>/<run-id>.csv   one row per evaluation: RESULT_COLUMNS, then the losses
+    results/<experiment>/runs.json      {"experiment", "budget", "spec", "runs": {run-id: meta},
+                                         "total_wall_s", "total_cpu_s"}
+
+where each run's ``meta`` holds its config, seed, versions, hardware, ``wall_s`` (training wall
+time, from the run's log; it survives interruptions) and ``cpu_s`` (process CPU time of the
+invocations that ran to the end of a training call; a killed call's share is not counted).
+
+The protocol of the paper (App. D, "Plotting details"): the **final performance** of a run is
+the mean of its evaluations during the last 5% of its interactions, i.e. the rows whose
+``env_steps >= 0.95 * env_steps_total`` (:func:`final_performance`); a figure shows the mean over
+seeds and its 95% confidence interval (:func:`memrl_core.plotting.mean_ci95`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
+from memrl_core.plotting import mean_ci95
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+RESULTS_ROOT = REPO_ROOT / "results"
+WORK_ROOT = REPO_ROOT / "runs"
+ID_COLUMNS = ("env", "T", "encoder", "layers", "heads", "seed")
+RESULT_COLUMNS = (*ID_COLUMNS, "env_steps", "episodes", "updates", "eval_return",
+                  "eval_success", "train_return", "wall_s")
+METRICS = ("eval_success", "eval_return")
+FINAL_FRACTION = 0.05
+
+
+def results_dir(experiment: str, budget: str, root: Path | None = None) -> Path:
+    """``results/<experiment>`` for ``full``; ``runs/results-quick/<experiment>`` for ``quick``."""
+    if root is not None:
+        return Path(root) / experiment
+    if budget == "full":
+        return RESULTS_ROOT / experiment
+    return WORK_ROOT / "results-quick" / experiment
+
+
+@dataclass
+class RunResult:
+    """One run's evaluations: ``log[column]`` is an array over the evaluation rows."""
+
+    run_id: str
+    arm: Arm
+    T: int
+    seed: int
+    log: dict[str, np.ndarray]
+    meta: dict[str, Any]
+
+
+@dataclass
+class ExperimentResults:
+    """All finished runs of one experiment at one budget."""
+
+    spec: ExperimentSpec
+    budget: str
+    runs: list[RunResult]
+    meta: dict[str, Any]
+
+    def select(self, arm: Arm, T: int) -> list[RunResult]:
+        """The runs of ``arm`` at ``T``, in seed order."""
+        return sorted((r for r in self.runs if r.arm == arm and r.T == T), key=lambda r: r.seed)
+
+    @property
+    def Ts(self) -> list[int]:
+        return sorted({r.T for r in self.runs})
+
+
+def final_performance(log: dict[str, np.ndarray], metric: str,
+                      fraction: float = FINAL_FRACTION) -> float:
+    """Mean of ``log[metric]`` over the evaluations in the last ``fraction`` of the
+    interactions: rows with ``env_steps >= (1 - fraction) * max(env_steps)`` (paper, App. D)."""
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    steps = np.asarray(log["env_steps"], dtype=float)
+    if steps.size == 0:
+        raise ValueError("the log has no evaluation rows")
+    last = steps >= (1.0 - fraction) * steps.max()
+    return float(np.mean(np.asarray(log[metric], dtype=float)[last]))
+
+
+def final_table(results: ExperimentResults, metric: str = "eval_success") -> list[dict[str, Any]]:
+    """One row per (arm, ``T``): ``arm, T, n`` (seeds), ``mean``, ``ci95`` (half-width) and the
+    per-seed ``values`` of the final performance in ``metric``."""
+    if metric not in METRICS:
+        raise ValueError(f"metric must be one of {METRICS}, got {metric!r}")
+    rows = []
+    for arm in results.spec.arms:
+        for T in results.Ts:
+            runs = results.select(arm, T)
+            if not runs:
+                continue
+            values = [final_performance(r.log, metric) for r in runs]
+            mean, half = mean_ci95(values)
+            rows.append({"arm": arm, "T": T, "n": len(values), "mean": float(mean),
+                         "ci95": float(half), "values": values})
+    return rows
+
+
+def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float]:
+    """The experiment's score per arm: the fraction of its ``T`` values that the arm *solves*,
+    i.e. whose mean final success rate over seeds is at least ``threshold``."""
+    if not 0.0 <= threshold <= 1.0:
+        raise ValueError(f"threshold must be in [0, 1], got {threshold}")
+    out: dict[str, float] = {}
+    table = final_table(results, "eval_success")
+    for arm in results.spec.arms:
+        rows = [row for row in table if row["arm"] == arm]
+        if rows:
+            out[arm.label] = sum(row["mean"] >= threshold for row in rows) / len(rows)
+    return out
+
+
+def write_run_csv(path: Path, run_id_fields: dict[str, Any], rows: list[dict[str, float]]) -> None:
+    """Write one run's log rows, prefixed with its identifying columns (``ID_COLUMNS``)."""
+    metric_cols = [k for k in rows[0] if k not in RESULT_COLUMNS]
+    cols = [*RESULT_COLUMNS, *metric_cols]
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for row in rows:
+            w.writerow({**run_id_fields, **{k: repr(float(row[k])) for k in cols
+                                            if k not in ID_COLUMNS}})
+    tmp.replace(path)
+
+
+def read_run_csv(path: Path) -> dict[str, np.ndarray]:
+    """The numeric columns of a run's CSV as arrays (``env`` and ``encoder`` dropped)."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise ValueError(f"{path} has no evaluation rows")
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]
+            if k not in ("env", "encoder")}
+
+
+def load_results(experiment: str, budget: str = "full",
+                 root: Path | None = None) -> ExperimentResults:
+    """Read ``runs.json`` and the CSVs of the runs it lists that belong to the spec's grid
+    (arms, ``T`` and seeds of its budget). Raises ``FileNotFoundError`` if the experiment has
+    no results there yet (run ``python -m memrl_core reproduce``)."""
+    spec = get_experiment(experiment)
+    folder = results_dir(experiment, budget, root)
+    meta_path = folder / "runs.json"
+    if not meta_path.exists():
+        raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
+                                f"{experiment} --budget {budget}` first")
+    meta = json.loads(meta_path.read_text())
+    arms = {a.key: a for a in spec.arms}
+    grid = spec.budget(meta["budget"])
+    runs = []
+    for run_id, m in sorted(meta["runs"].items()):
+        c = m["config"]
+        arm = Arm(c["encoder"], c["layers"], c["heads"])
+        if arm.key not in arms or c["T"] not in grid.Ts or c["seed"] not in grid.seeds:
+            continue  # a run of another grid (say, a longer sweep that was cut short)
+        runs.append(RunResult(run_id, arms[arm.key], int(c["T"]), int(c["seed"]),
+                              read_run_csv(folder / f"{run_id}.csv"), m))
+    return ExperimentResults(spec, meta["budget"], runs, meta)
+
+
+def describe(results: ExperimentResults) -> str:
+    """What was run, in words: grid, seeds, budget, update ratio, and the time it took."""
+    spec = results.spec
+    if not results.runs:
+        return f"{spec.task} ({spec.name}, {results.budget} budget): no runs yet"
+    b = spec.budget(results.budget)
+    walls = [r.meta["wall_s"] for r in results.runs]
+    cpus = [r.meta["cpu_s"] for r in results.runs if r.meta.get("cpu_s") is not None]
+    hw = results.runs[0].meta["hardware"]
+    calls = results.meta.get("invocations", [])
+    return "\n".join([
+        f"{spec.task} ({spec.name}, {results.budget} budget): DDQN, "
+        f"arms {', '.join(a.label for a in spec.arms)}",
+        f"T in {results.Ts}, seeds {sorted({r.seed for r in results.runs})}, "
+        f"{b.num_episodes} episodes per run, {b.updates_per_step} updates per environment step "
+        f"(batch of 64 whole episodes), greedy evaluation of {b.eval_episodes} episodes every "
+        f"{b.eval_every} episodes",
+        f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
+        f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min; CPU time {sum(cpus) / 60:.1f} min",
+        f"on {hw.get('cpu_count')} shared CPU cores ({hw.get('machine')}), "
+        f"{hw.get('torch_threads')} torch thread per run, "
+        f"{max((c['workers'] for c in calls), default=1)} runs at a time",
+    ])

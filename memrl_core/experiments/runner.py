@@ -1,0 +1,205 @@
+"""``reproduce``: run the sweeps of one or more experiments, resumably and in parallel.
+
+Every run trains in its own folder ``runs/<budget>/<run-id>/`` (ignored by git) through
+:func:`memrl_core.train.train`, which returns at once when the run is ``done`` and resumes it
+from ``checkpoint.pt`` when it was interrupted. So calling :func:`reproduce` again after a kill
+(even ``kill -9``) finishes only what is left. A run whose CSV is already in the results folder
+with the same config (committed results on a fresh checkout) is not trained again.
+
+Independent runs go to a pool of ``workers`` processes (each torch with one thread, the fastest
+for these small models), smaller ``T`` first (a sweep cut short still has whole curves at the
+small ``T``) and the longest first within one ``T``; a run asked for by several experiments
+(the GPT (2, 2) runs of ``active-tmaze`` and ``active-scaling``) trains once. After each run
+finishes, its log is copied to ``results/<experiment>/<run-id>.csv`` of every experiment that
+uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import fcntl
+import json
+import multiprocessing
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from memrl_core.experiments.results import (
+    WORK_ROOT,
+    final_performance,
+    results_dir,
+    write_run_csv,
+)
+from memrl_core.experiments.specs import RunSpec, get_experiment
+from memrl_core.train import TrainConfig, read_log, train
+
+CPU_FILE = "cpu_s.json"
+
+
+def train_run(config: dict[str, Any], run_dir: str) -> float:
+    """Train (or resume) one run in this process; return the CPU seconds it used here, also
+    added to ``run_dir/cpu_s.json`` (summed over the calls that returned).
+
+    An exclusive lock on ``run_dir/.lock`` keeps two processes (say, a worker left over from a
+    killed ``reproduce`` and a new one) from training the same folder at once."""
+    folder = Path(run_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # a leftover worker of a killed call finishes first
+        t0 = time.process_time()
+        train(TrainConfig(**config), folder, progress=False)
+        used = time.process_time() - t0
+        path = folder / CPU_FILE
+        before = json.loads(path.read_text())["cpu_s"] if path.exists() else 0.0
+        path.write_text(json.dumps({"cpu_s": before + used}))
+    return used
+
+
+def _run_meta(run: RunSpec, run_dir: Path) -> dict[str, Any]:
+    saved = json.loads((run_dir / "config.json").read_text())
+    log = read_log(run_dir)
+    cpu = run_dir / CPU_FILE
+    return {"config": saved["config"], "seed": run.seed, "versions": saved["versions"],
+            "hardware": saved["hardware"], "device": saved["device"],
+            "wall_s": log[-1]["wall_s"],
+            "cpu_s": json.loads(cpu.read_text())["cpu_s"] if cpu.exists() else None,
+            "final_success": final_performance(_columns(log), "eval_success"),
+            "final_return": final_performance(_columns(log), "eval_return")}
+
+
+def _columns(rows: list[dict[str, float]]) -> dict[str, list[float]]:
+    return {k: [r[k] for r in rows] for k in rows[0]}
+
+
+class _ResultsFolder:
+    """``results/<experiment>/`` of one experiment: its run CSVs and ``runs.json``."""
+
+    def __init__(self, experiment: str, budget: str, root: Path | None) -> None:
+        self.spec = get_experiment(experiment)
+        self.budget = budget
+        self.folder = results_dir(experiment, budget, root)
+        path = self.folder / "runs.json"
+        self.meta: dict[str, Any] = (json.loads(path.read_text()) if path.exists() else
+                                     {"runs": {}, "invocations": []})
+        if self.meta.get("budget", budget) != budget:
+            raise ValueError(f"{path} holds {self.meta['budget']!r} results, not {budget!r}")
+
+    def has(self, run: RunSpec) -> bool:
+        """Whether ``run`` is there with the same config (so it needs no training)."""
+        m = self.meta["runs"].get(run.run_id)
+        return (m is not None and (self.folder / f"{run.run_id}.csv").exists()
+                and m["config"] == json.loads(json.dumps(dataclasses.asdict(run.config()))))
+
+    def add(self, run: RunSpec, run_dir: Path) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        ids = {"env": run.env, "T": run.T, "encoder": run.arm.encoder,
+               "layers": run.arm.layers, "heads": run.arm.heads, "seed": run.seed}
+        write_run_csv(self.folder / f"{run.run_id}.csv", ids, read_log(run_dir))
+        self.meta["runs"][run.run_id] = _run_meta(run, run_dir)
+
+    def save(self, invocation: dict[str, Any] | None = None) -> None:
+        """Rewrite ``runs.json``; runs outside the spec's grid (a grid since shrunk) leave it,
+        with their CSVs, so that the folder holds the spec's results and nothing else."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        grid = {run.run_id for run in self.spec.runs(self.budget)}
+        for run_id in sorted(set(self.meta["runs"]) - grid):
+            del self.meta["runs"][run_id]
+            (self.folder / f"{run_id}.csv").unlink(missing_ok=True)
+        runs = self.meta["runs"]
+        if invocation is not None:
+            self.meta["invocations"].append(invocation)
+        out = {"experiment": self.spec.name, "budget": self.budget,
+               "spec": dataclasses.asdict(self.spec),
+               "total_wall_s": sum(m["wall_s"] for m in runs.values()),
+               "total_cpu_s": sum(m["cpu_s"] or 0.0 for m in runs.values()),
+               "runs": dict(sorted(runs.items())), "invocations": self.meta["invocations"]}
+        tmp = self.folder / "runs.json.tmp"
+        tmp.write_text(json.dumps(out, indent=1))
+        tmp.replace(self.folder / "runs.json")
+        self.meta = out
+
+
+def reproduce(
+    experiments: Sequence[str], budget: str = "quick", workers: int = 2,
+    results_root: Path | None = None, work_root: Path | None = None,
+    log: Callable[[str], None] = print,
+) -> list[str]:
+    """Run every run of ``experiments`` at ``budget`` that is not finished yet; write results.
+
+    ``workers`` processes train in parallel (``1``: in this process). Returns the ids of the
+    runs that failed (their error is logged; the others go on)."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if not experiments:
+        raise ValueError("name at least one experiment")
+    work = (Path(work_root) if work_root is not None else WORK_ROOT) / budget
+    folders = {name: _ResultsFolder(name, budget, results_root) for name in experiments}
+    users: dict[str, list[str]] = {}  # run-id -> experiments that use it
+    runs: dict[str, RunSpec] = {}
+    for name, folder in folders.items():
+        for run in folder.spec.runs(budget):
+            if run.run_id in runs and runs[run.run_id].config() != run.config():
+                raise ValueError(f"run {run.run_id} has two different configs")
+            runs.setdefault(run.run_id, run)
+            users.setdefault(run.run_id, []).append(name)
+    todo: list[str] = []
+    for rid, run in runs.items():
+        need = [n for n in users[rid] if not folders[n].has(run)]
+        if not need:
+            continue
+        if (work / rid / "done").exists():  # trained before, not exported yet
+            for n in need:
+                folders[n].add(run, work / rid)
+        else:
+            todo.append(rid)
+    todo.sort(key=lambda rid: (runs[rid].T, -runs[rid].cost()))
+    log(f"reproduce {', '.join(experiments)} ({budget}): {len(runs)} runs, "
+        f"{len(runs) - len(todo)} finished, {len(todo)} to train on {workers} worker(s)")
+    t_start = time.perf_counter()
+    failed: list[str] = []
+    done: list[str] = []
+
+    def finished(rid: str, cpu_s: float) -> None:
+        for n in users[rid]:
+            folders[n].add(runs[rid], work / rid)
+            folders[n].save()
+        m = folders[users[rid][0]].meta["runs"][rid]
+        log(f"[{len(runs) - len(todo) + len(done)}/{len(runs)}] {rid}: final success "
+            f"{m['final_success']:.2f}, return {m['final_return']:.2f}, "
+            f"wall {m['wall_s']:.0f}s, cpu {cpu_s:.0f}s this call")
+
+    if workers == 1:
+        for rid in todo:
+            try:
+                cpu = train_run(dataclasses.asdict(runs[rid].config()), str(work / rid))
+            except Exception as e:  # noqa: BLE001  (one failed run must not stop the sweep)
+                failed.append(rid)
+                log(f"{rid} FAILED: {type(e).__name__}: {e}")
+                continue
+            done.append(rid)
+            finished(rid, cpu)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures: dict[Future, str] = {
+                pool.submit(train_run, dataclasses.asdict(runs[rid].config()),
+                            str(work / rid)): rid for rid in todo}
+            for fut in as_completed(futures):
+                rid = futures[fut]
+                try:
+                    cpu = fut.result()
+                except Exception as e:  # noqa: BLE001
+                    failed.append(rid)
+                    log(f"{rid} FAILED: {type(e).__name__}: {e}")
+                    continue
+                done.append(rid)
+                finished(rid, cpu)
+    invocation = {"workers": workers, "trained": len(done), "failed": len(failed),
+                  "elapsed_s": round(time.perf_counter() - t_start, 1)}
+    for folder in folders.values():
+        folder.save(invocation if done or failed else None)
+    log(f"reproduce: trained {len(done)} run(s) in {invocation['elapsed_s']:.0f}s"
+        + (f"; FAILED: {failed}" if failed else ""))
+    return failed

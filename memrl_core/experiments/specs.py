@@ -1,0 +1,185 @@
+"""The T-Maze experiments as plain data: one :class:`ExperimentSpec` per figure of the paper.
+
+An experiment is a sweep (Ni et al. 2023, Sec. 5.1 and 5.2): every *arm* (a sequence model:
+LSTM, or GPT with ``N`` layers and ``H`` heads) is trained on the task at every memory length
+``T`` of the grid, once per seed, with DDQN and the paper's hyperparameters (App. D.1, Tables 4
+and 5). The grid, the seeds, the episode budget and the evaluation schedule form a
+:class:`Budget`; each spec has two:
+
+* ``quick``: seconds to a minute, for CI and for the live widgets of the chapters;
+* ``full``: what produced the committed results in ``results/<experiment>/``.
+
+The ``full`` budgets are bent from the paper's to fit about an hour of two worker processes
+on a 2-core CPU shared with other jobs (the paper: 8000 episodes on Passive and 4000 on Active
+T-Maze, ``T`` up to 1500 and 500, 10 seeds, on GPUs for days): fewer episodes (300), short
+mazes (``T <= 50`` passive, ``T <= 20`` active), 3 seeds (passive) or 5 (active) instead of
+10, and bfloat16 autocast in the updates. The update ratio stays the paper's 0.25 gradient
+steps per environment step, the batch its 64 whole episodes, the epsilon schedule its
+``linear(1, 1/T, 0.1 * num_episodes)``.
+
+Each (experiment, arm, ``T``, seed) is a :class:`RunSpec` whose :meth:`RunSpec.config` is a
+:class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
+experiment that asks for them, so the Active T-Maze and the layer-scaling experiments share
+their GPT (2, 2) runs (trained once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from memrl_core.budget import BUDGETS
+from memrl_core.train import TrainConfig
+
+PASSIVE, ACTIVE = "memrl/PassiveTMaze-v0", "memrl/ActiveTMaze-v0"
+TASK_KEYS = {PASSIVE: "passive", ACTIVE: "active"}
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One curve of a figure: a sequence model with ``layers`` layers (and ``heads`` heads)."""
+
+    encoder: str
+    layers: int = 1
+    heads: int = 1
+
+    @property
+    def key(self) -> str:
+        """Short name used in run ids, e.g. ``lstm-1l`` or ``gpt-2l2h``."""
+        if self.encoder == "lstm":
+            return f"lstm-{self.layers}l"
+        return f"{self.encoder}-{self.layers}l{self.heads}h"
+
+    @property
+    def label(self) -> str:
+        """Legend label, e.g. ``LSTM`` or ``GPT (2 layers, 2 heads)``."""
+        if self.encoder == "lstm":
+            return "LSTM" if self.layers == 1 else f"LSTM ({self.layers} layers)"
+        return f"GPT ({self.layers} layer{'s' * (self.layers > 1)}, " \
+               f"{self.heads} head{'s' * (self.heads > 1)})"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much to run: the ``T`` grid, the seeds, and the per-run training budget."""
+
+    Ts: tuple[int, ...]
+    seeds: tuple[int, ...]
+    num_episodes: int
+    eval_every: int
+    eval_episodes: int = 10
+    num_envs: int = 5
+    updates_per_step: float = 0.25
+
+    def validate(self) -> None:
+        if not self.Ts or not self.seeds:
+            raise ValueError(f"a budget needs at least one T and one seed, got Ts={self.Ts}, "
+                             f"seeds={self.seeds}")
+        if len(set(self.Ts)) != len(self.Ts) or len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"Ts and seeds must not repeat, got {self.Ts}, {self.seeds}")
+        for name in ("num_episodes", "eval_every", "eval_episodes", "num_envs"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run of an experiment: ``arm`` on the spec's task at ``T`` with ``seed``."""
+
+    experiment: str
+    env: str
+    arm: Arm
+    T: int
+    seed: int
+    budget_name: str
+    budget: Budget
+    agent: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def run_id(self) -> str:
+        """``<task>-T<T>-<arm>-s<seed>``, e.g. ``passive-T50-gpt-1l1h-s2``."""
+        return f"{TASK_KEYS[self.env]}-T{self.T}-{self.arm.key}-s{self.seed}"
+
+    def config(self) -> TrainConfig:
+        b = self.budget
+        return TrainConfig(
+            env=self.env, T=self.T, algo="ddqn", encoder=self.arm.encoder,
+            layers=self.arm.layers, heads=self.arm.heads, agent=dict(self.agent),
+            seed=self.seed, num_episodes=b.num_episodes, eval_every=b.eval_every,
+            eval_episodes=b.eval_episodes, num_envs=b.num_envs,
+            updates_per_step=b.updates_per_step, device="cpu", threads=1)
+
+    def cost(self) -> float:
+        """A rough relative cost, for scheduling the longest runs first: ``0.25 T`` updates
+        per episode, each costing about ``T * layers`` (times 2.5 for GPT, as measured here)."""
+        per_layer = 1.0 if self.arm.encoder == "lstm" else 2.5
+        return (self.budget.num_episodes * self.budget.updates_per_step * self.T ** 2
+                * per_layer * self.arm.layers)
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """One figure: a task, its arms, a reference line, and the ``quick``/``full`` budgets."""
+
+    name: str
+    title: str
+    env: str
+    arms: tuple[Arm, ...]
+    quick: Budget
+    full: Budget
+    reference: float
+    reference_label: str
+    agent: tuple[tuple[str, Any], ...] = field(default=(("bf16", True),))
+
+    def budget(self, name: str) -> Budget:
+        if name not in BUDGETS:
+            raise ValueError(f"budget must be one of {BUDGETS}, got {name!r}")
+        return self.quick if name == "quick" else self.full
+
+    def runs(self, budget: str) -> list[RunSpec]:
+        """Every run of the sweep at ``budget``: arms x ``T`` x seeds, in that order."""
+        b = self.budget(budget)
+        b.validate()
+        return [RunSpec(self.name, self.env, arm, T, seed, budget, b, self.agent)
+                for arm in self.arms for T in b.Ts for seed in b.seeds]
+
+    @property
+    def task(self) -> str:
+        return "Passive T-Maze" if self.env == PASSIVE else "Active T-Maze"
+
+
+LSTM = Arm("lstm")
+GPT_1 = Arm("gpt", 1, 1)
+GPT_2 = Arm("gpt", 2, 2)
+GPT_4 = Arm("gpt", 4, 4)
+SEEDS = (0, 1, 2, 3, 4)
+SEEDS_PASSIVE = (0, 1, 2)  # its T = 30 and 50 runs cost the most: 3 seeds fit the time
+_QUICK = Budget(Ts=(10,), seeds=(0,), num_episodes=100, eval_every=5)
+
+EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
+    ExperimentSpec(
+        name="passive-tmaze",
+        title="Memory: Passive T-Maze (paper's Fig. 2 left and Fig. 3)",
+        env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
+        full=Budget(Ts=(10, 20, 30, 50), seeds=SEEDS_PASSIVE, num_episodes=300, eval_every=5),
+        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
+    ExperimentSpec(
+        name="active-tmaze",
+        title="Credit assignment: Active T-Maze (paper's Fig. 4 left)",
+        env=ACTIVE, arms=(LSTM, GPT_2), quick=_QUICK,
+        full=Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5),
+        reference=0.5, reference_label="greedy for immediate reward (0.5)"),
+    ExperimentSpec(
+        name="active-scaling",
+        title="Layers and heads: GPT (1,1), (2,2), (4,4) on Active T-Maze (paper's Fig. 5)",
+        env=ACTIVE, arms=(GPT_1, GPT_2, GPT_4), quick=_QUICK,
+        full=Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5),
+        reference=0.5, reference_label="greedy for immediate reward (0.5)"),
+)}
+
+
+def get_experiment(name: str) -> ExperimentSpec:
+    """The spec named ``name``; raises ``ValueError`` listing the known names."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"experiment must be one of {tuple(EXPERIMENTS)}, got {name!r}")
+    return EXPERIMENTS[name]

@@ -1,0 +1,124 @@
+"""The ipywidgets controls the chapters share.
+
+Two kinds, for the two ways a chapter is read:
+
+* **static book** (no kernel): :func:`precomputed_switch` shows one of several precomputed
+  figures, chosen with a ``SelectionSlider`` ``jslink``-ed to a ``Stack`` of ``Image`` widgets.
+  The link runs in the browser, so the control stays live in the HTML page;
+  :func:`learning_curve_switch` uses it to switch the learning curves of an experiment by ``T``.
+* **Jupyter** (a kernel): :func:`live_training` lets the reader choose ``T`` and the encoder,
+  trains one run at the spec's ``quick`` budget with a progress bar, and plots its learning
+  curve over the committed ``full``-budget curve of the same arm and ``T``
+  (:func:`train_live` and :func:`plot_live_vs_committed` do the work, and run without widgets).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import ipywidgets as widgets
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from memrl_core.experiments.results import WORK_ROOT, ExperimentResults
+from memrl_core.experiments.specs import Arm, ExperimentSpec, RunSpec
+from memrl_core.plotting import plot_learning_curves, plot_mean_ci
+from memrl_core.train import TrainResult, train
+
+
+def figure_png(fig: Figure, dpi: int = 72) -> bytes:
+    """The figure as PNG bytes (and closed, so that it is not drawn a second time)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def precomputed_switch(images: dict[str, bytes], description: str = "T") -> widgets.VBox:
+    """A slider over ``images`` (label -> PNG bytes) that shows the chosen one.
+
+    The slider's ``index`` is ``jslink``-ed to the ``Stack``'s ``selected_index``: the switch
+    happens in the browser, with or without a kernel."""
+    if not images:
+        raise ValueError("images must hold at least one (label, PNG) pair")
+    labels = list(images)
+    slider = widgets.SelectionSlider(options=labels, value=labels[0], description=description,
+                                     continuous_update=True)
+    stack = widgets.Stack([widgets.Image(value=images[k], format="png") for k in labels],
+                          selected_index=0)
+    widgets.jslink((slider, "index"), (stack, "selected_index"))
+    return widgets.VBox([slider, stack])
+
+
+def learning_curve_switch(results: ExperimentResults, metric: str = "eval_success",
+                          arms: list[Arm] | None = None) -> widgets.VBox:
+    """:func:`precomputed_switch` over the learning curves of ``results``, one figure per ``T``."""
+    images = {}
+    for T in results.Ts:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        plot_learning_curves(ax, results, T, metric, arms)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        images[str(T)] = figure_png(fig)
+    return precomputed_switch(images, description="T")
+
+
+def train_live(spec: ExperimentSpec, arm: Arm, T: int, seed: int = 0,
+               work_root: Path | None = None, progress: bool = True) -> TrainResult:
+    """Train ``arm`` on the spec's task at ``T`` with the ``quick`` budget's episodes and
+    schedule, in ``runs/quick/<run-id>`` (a finished run there is read back, not retrained)."""
+    if arm not in spec.arms:
+        raise ValueError(f"arm must be one of {[a.label for a in spec.arms]}, got {arm.label}")
+    run = RunSpec(spec.name, spec.env, arm, T, seed, "quick", spec.quick, spec.agent)
+    root = Path(work_root) if work_root is not None else WORK_ROOT
+    return train(run.config(), root / "quick" / run.run_id, progress=progress)
+
+
+def plot_live_vs_committed(ax: Axes, live: TrainResult, results: ExperimentResults, arm: Arm,
+                           T: int, metric: str = "eval_success") -> None:
+    """The live run's learning curve over the committed curve (mean and 95% CI over seeds) of
+    the same arm at the same ``T``, when the committed results have it."""
+    runs = results.select(arm, T)
+    if runs:
+        plot_mean_ci(ax, runs[0].log["env_steps"], np.stack([r.log[metric] for r in runs]),
+                     label=f"committed: {arm.label}, {len(runs)} seeds, "
+                           f"{results.spec.full.num_episodes} episodes")
+    steps = [row["env_steps"] for row in live.log]
+    ax.plot(steps, [row[metric] for row in live.log], color="black", marker=".",
+            label=f"live: {arm.label}, 1 seed, {int(live.log[-1]['episodes'])} episodes")
+    ax.axhline(results.spec.reference, color="gray", linestyle="--",
+               label=results.spec.reference_label)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel(metric.replace("eval_", "greedy "))
+    ax.set_ylim(-1.05 if metric == "eval_return" else -0.05, 1.05)
+    ax.set_title(f"{results.spec.task}, T = {T}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def live_training(spec: ExperimentSpec, results: ExperimentResults) -> widgets.VBox:
+    """Choose ``T`` (the committed grid) and the encoder, press *Train*: a quick run trains
+    with a progress bar and its learning curve is drawn over the committed one."""
+    T_box = widgets.Dropdown(options=list(spec.full.Ts), value=spec.full.Ts[0], description="T")
+    arm_box = widgets.Dropdown(options=[(a.label, a) for a in spec.arms], value=spec.arms[0],
+                               description="encoder")
+    button = widgets.Button(description=f"Train ({spec.quick.num_episodes} episodes)",
+                            button_style="primary")
+    out = widgets.Output()
+
+    def on_click(_: widgets.Button) -> None:
+        button.disabled = True
+        out.clear_output()
+        with out:
+            live = train_live(spec, arm_box.value, T_box.value)
+            fig, ax = plt.subplots(figsize=(6, 3.5))
+            plot_live_vs_committed(ax, live, results, arm_box.value, T_box.value)
+            fig.tight_layout()
+            plt.show()
+        button.disabled = False
+
+    button.on_click(on_click)
+    return widgets.VBox([widgets.HBox([T_box, arm_box, button]), out])

@@ -1,0 +1,257 @@
+"""Experiment specs, the resumable ``reproduce``, results I/O, the paper's statistics, plots and
+widgets (memrl_core.experiments, memrl_core.plotting, memrl_core.widgets)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+import torch
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from ipywidgets.widgets.widget import _instances  # noqa: E402
+from ipywidgets.widgets.widget_link import Link  # noqa: E402
+
+from memrl_core.experiments import (  # noqa: E402
+    EXPERIMENTS,
+    Arm,
+    Budget,
+    ExperimentResults,
+    ExperimentSpec,
+    RunResult,
+    final_performance,
+    final_table,
+    get_experiment,
+    load_results,
+    reproduce,
+    score,
+)
+from memrl_core.experiments import specs as specs_module  # noqa: E402
+from memrl_core.plotting import plot_final_vs_T  # noqa: E402
+from memrl_core.widgets import precomputed_switch, train_live  # noqa: E402
+
+torch.set_num_threads(1)
+TMAZE_EXPERIMENTS = ("passive-tmaze", "active-tmaze", "active-scaling")
+T_TINY = 4
+TINY = ExperimentSpec(
+    name="tiny", title="tiny", env=specs_module.PASSIVE, arms=(Arm("lstm"),),
+    quick=Budget(Ts=(T_TINY,), seeds=(0, 1), num_episodes=20, eval_every=5),
+    full=Budget(Ts=(T_TINY,), seeds=(0,), num_episodes=200, eval_every=5),
+    reference=0.5, reference_label="Markovian")
+
+
+@pytest.fixture
+def tiny(monkeypatch):
+    monkeypatch.setitem(EXPERIMENTS, "tiny", TINY)
+    return TINY
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# -- the paper's statistics -----------------------------------------------------------------
+
+def test_final_performance_is_mean_over_last_five_percent_of_steps():
+    steps = np.arange(0, 1001, 10.0)  # 101 evaluations, 0 .. 1000 steps
+    values = np.arange(101.0)
+    # last 5% of 1000 steps: steps >= 950, i.e. evaluations 95 .. 100, mean 97.5
+    assert final_performance({"env_steps": steps, "m": values}, "m") == pytest.approx(97.5)
+    # one evaluation only (the last) when the schedule is coarser than 5%
+    coarse = {"env_steps": np.array([0.0, 500.0, 1000.0]), "m": np.array([0.0, 0.2, 0.7])}
+    assert final_performance(coarse, "m") == pytest.approx(0.7)
+
+
+def test_final_performance_rejects_bad_fraction():
+    with pytest.raises(ValueError, match="fraction"):
+        final_performance({"env_steps": np.ones(3), "m": np.ones(3)}, "m", fraction=0.0)
+
+
+def _fake_results(success: dict[tuple[Arm, int], list[float]]) -> ExperimentResults:
+    spec = get_experiment("passive-tmaze")
+    runs = []
+    for (arm, T), per_seed in success.items():
+        for seed, s in enumerate(per_seed):
+            log = {"env_steps": np.array([0.0, 50.0 * T, 100.0 * T]),
+                   "eval_success": np.array([0.0, 0.5, s]),
+                   "eval_return": np.array([-1.0, 0.0, 2 * s - 1])}
+            runs.append(RunResult(f"{arm.key}-{T}-{seed}", arm, T, seed, log, {}))
+    return ExperimentResults(spec, "full", runs, {})
+
+
+def test_final_table_mean_and_normal_ci():
+    lstm = specs_module.LSTM
+    table = final_table(_fake_results({(lstm, 10): [1.0, 0.5, 0.0]}))
+    (row,) = table
+    assert row["n"] == 3 and row["mean"] == pytest.approx(0.5)
+    # sample std of (1, .5, 0) is 0.5: half-width 1.96 * 0.5 / sqrt(3)
+    assert row["ci95"] == pytest.approx(1.96 * 0.5 / math.sqrt(3))
+    with pytest.raises(ValueError, match="metric"):
+        final_table(_fake_results({(lstm, 10): [1.0]}), "loss")
+
+
+def test_score_is_fraction_of_T_solved():
+    lstm, gpt = specs_module.LSTM, specs_module.GPT_1
+    res = _fake_results({(lstm, 10): [1.0, 1.0], (lstm, 20): [1.0, 0.0],
+                         (gpt, 10): [1.0, 0.9], (gpt, 20): [1.0, 0.95]})
+    # LSTM solves T=10 (mean 1) but not T=20 (mean .5); GPT means .95 and .975 both >= .9
+    assert score(res) == {lstm.label: 0.5, gpt.label: 1.0}
+    with pytest.raises(ValueError, match="threshold"):
+        score(res, threshold=1.5)
+
+
+def test_plot_final_vs_T_draws_means_and_reference():
+    lstm, gpt = specs_module.LSTM, specs_module.GPT_1
+    res = _fake_results({(lstm, 10): [1.0, 0.0], (lstm, 20): [0.0, 0.0],
+                         (gpt, 10): [1.0, 1.0], (gpt, 20): [1.0, 0.5]})
+    fig, ax = plt.subplots()
+    plot_final_vs_T(ax, res, "eval_success")
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    np.testing.assert_allclose(lines[lstm.label].get_ydata(), [0.5, 0.0])
+    np.testing.assert_allclose(lines[gpt.label].get_ydata(), [1.0, 0.75])
+    np.testing.assert_allclose(lines[gpt.label].get_xdata(), [10, 20])
+    np.testing.assert_allclose(lines[res.spec.reference_label].get_ydata(), [0.5, 0.5])
+    plt.close(fig)
+
+
+# -- specs ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("budget", ["quick", "full"])
+def test_spec_grids(budget):
+    for spec in map(get_experiment, TMAZE_EXPERIMENTS):
+        b = spec.budget(budget)
+        runs = spec.runs(budget)
+        assert len(runs) == len(spec.arms) * len(b.Ts) * len(b.seeds)
+        assert len({r.run_id for r in runs}) == len(runs)
+        for r in runs:
+            c = r.config()
+            assert (c.env, c.T, c.encoder, c.layers, c.seed) == (
+                spec.env, r.T, r.arm.encoder, r.arm.layers, r.seed)
+            assert c.updates_per_step == 0.25 and c.algo == "ddqn"  # the paper's, Sec. 5
+            assert "epsilon_end" not in c.agent  # epsilon ends at 1/T (paper, App. D.1)
+
+
+def test_runs_shared_between_experiments_have_one_config():
+    seen: dict[str, object] = {}
+    for spec in map(get_experiment, TMAZE_EXPERIMENTS):
+        for budget in ("quick", "full"):
+            for r in spec.runs(budget):
+                key = f"{budget}/{r.run_id}"
+                assert seen.setdefault(key, r.config()) == r.config()
+    # the Active T-Maze's GPT (2, 2) runs are the scaling experiment's too
+    active = {r.run_id for r in get_experiment("active-tmaze").runs("full")}
+    scaling = {r.run_id for r in get_experiment("active-scaling").runs("full")}
+    assert {"active-T10-gpt-2l2h-s0", "active-T20-gpt-2l2h-s2"} <= active & scaling
+
+
+def test_bad_names_raise():
+    with pytest.raises(ValueError, match="experiment must be one of"):
+        get_experiment("no-such-maze")
+    with pytest.raises(ValueError, match="budget must be one of"):
+        get_experiment("passive-tmaze").runs("huge")
+    with pytest.raises(ValueError, match="num_episodes"):
+        Budget(Ts=(10,), seeds=(0,), num_episodes=0, eval_every=5).validate()
+    with pytest.raises(ValueError, match="workers"):
+        reproduce(["passive-tmaze"], workers=0)
+    spec = get_experiment("passive-tmaze")
+    with pytest.raises(ValueError, match="arm must be one of"):
+        train_live(spec, Arm("gpt", 4, 4), 10)
+
+
+# -- reproduce ------------------------------------------------------------------------------
+
+def test_reproduce_writes_results_and_skips_finished_runs(tiny, tmp_path):
+    logs: list[str] = []
+    assert reproduce(["tiny"], "quick", workers=1, results_root=tmp_path / "res",
+                     work_root=tmp_path / "work", log=logs.append) == []
+    folder = tmp_path / "res" / "tiny"
+    meta = json.loads((folder / "runs.json").read_text())
+    assert meta["budget"] == "quick" and sorted(meta["runs"]) == [
+        "passive-T4-lstm-1l-s0", "passive-T4-lstm-1l-s1"]
+    for run_id, m in meta["runs"].items():
+        rows = _read_csv(folder / f"{run_id}.csv")
+        # an evaluation before training and every 5 of the 20 episodes
+        assert [float(r["episodes"]) for r in rows] == [0, 5, 10, 15, 20]
+        # a Passive T-Maze episode is exactly T steps; 0.25 updates per step = 1 per episode
+        assert all(float(r["env_steps"]) == T_TINY * float(r["episodes"]) for r in rows)
+        assert all(float(r["updates"]) == float(r["episodes"]) for r in rows)
+        assert {r["T"] for r in rows} == {str(T_TINY)} and rows[0]["encoder"] == "lstm"
+        assert m["seed"] == int(rows[0]["seed"]) and m["config"]["num_episodes"] == 20
+        assert {"torch", "numpy", "gymnasium"} <= set(m["versions"])
+        assert m["wall_s"] == pytest.approx(float(rows[-1]["wall_s"]))
+        assert m["cpu_s"] > 0
+    assert meta["total_cpu_s"] == pytest.approx(sum(m["cpu_s"] for m in meta["runs"].values()))
+    mtime = (folder / "passive-T4-lstm-1l-s0.csv").stat().st_mtime_ns
+    logs.clear()
+    reproduce(["tiny"], "quick", workers=1, results_root=tmp_path / "res",
+              work_root=tmp_path / "work", log=logs.append)
+    assert "2 finished, 0 to train" in logs[0]
+    assert (folder / "passive-T4-lstm-1l-s0.csv").stat().st_mtime_ns == mtime
+    res = load_results("tiny", "quick", root=tmp_path / "res")
+    assert [r.seed for r in res.select(Arm("lstm"), T_TINY)] == [0, 1]
+    # shrink the grid to seed 0: the seed-1 run leaves runs.json and the folder
+    EXPERIMENTS["tiny"] = dataclasses.replace(
+        TINY, quick=dataclasses.replace(TINY.quick, seeds=(0,)))
+    reproduce(["tiny"], "quick", workers=1, results_root=tmp_path / "res",
+              work_root=tmp_path / "work", log=logs.append)
+    assert sorted(json.loads((folder / "runs.json").read_text())["runs"]) == [
+        "passive-T4-lstm-1l-s0"]
+    assert sorted(p.name for p in folder.glob("*.csv")) == ["passive-T4-lstm-1l-s0.csv"]
+
+
+def test_reproduce_resumes_a_killed_run(tiny, tmp_path):
+    """Kill -9 a run mid-way; ``reproduce`` then finishes it with the log of an unbroken run."""
+    (run,) = tiny.runs("full")
+    run_dir = tmp_path / "work" / "full" / run.run_id
+    code = ("import sys, json; from memrl_core.experiments.runner import train_run; "
+            "train_run(json.loads(sys.argv[1]), sys.argv[2])")
+    proc = subprocess.Popen([sys.executable, "-c", code,
+                             json.dumps(dataclasses.asdict(run.config())), str(run_dir)],
+                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait for a few evaluations (each one checkpoints)
+        log = run_dir / "log.csv"
+        if log.exists() and len(_read_csv(log)) >= 4:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (run_dir / "done").exists(), "the run finished before it could be killed"
+    for root in ("res", "res-unbroken"):
+        work = tmp_path / ("work" if root == "res" else "work-unbroken")
+        assert reproduce(["tiny"], "full", workers=1, results_root=tmp_path / root,
+                         work_root=work, log=lambda _: None) == []
+    broken = _read_csv(tmp_path / "res" / "tiny" / f"{run.run_id}.csv")
+    unbroken = _read_csv(tmp_path / "res-unbroken" / "tiny" / f"{run.run_id}.csv")
+    assert len(broken) == 200 // 5 + 1
+    for a, b in zip(broken, unbroken, strict=True):
+        a.pop("wall_s"), b.pop("wall_s")
+        assert a == b
+
+
+# -- widgets --------------------------------------------------------------------------------
+
+def test_precomputed_switch_links_slider_to_stack():
+    images = {str(T): bytes([T]) for T in (10, 20, 50)}
+    box = precomputed_switch(images)
+    slider, stack = box.children
+    assert list(slider.options) == ["10", "20", "50"]
+    assert [img.value for img in stack.children] == [bytes([10]), bytes([20]), bytes([50])]
+    links = [w for w in _instances.values() if isinstance(w, Link)
+             and w.source == (slider, "index") and w.target == (stack, "selected_index")]
+    assert len(links) == 1
+    with pytest.raises(ValueError, match="images"):
+        precomputed_switch({})
