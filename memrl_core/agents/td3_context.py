@@ -15,17 +15,21 @@ the reference implementation's acting rule for its Transformer (a sliding window
 ``k`` inputs); for the LSTM it replaces the recurrent state carried from the episode's start
 by the same window, so that both encoders are compared as the same kind of policy.
 
-Learning is TD3's (:class:`~memrl_core.agents.td3.TD3`, ``L_sha-ours``), unchanged; acting
-costs one encoder pass over ``<= k`` steps per environment step.
+Learning is TD3's (:class:`~memrl_core.agents.td3.TD3`, ``L_sha-ours``), unchanged, except that
+float64 observations (Gymnasium's MuJoCo tasks) are cast to float32 before the encoder, as the
+trainer already does when acting; acting costs one encoder pass over ``<= k`` steps per
+environment step.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import torch
 
 from memrl_core.agents.td3 import TD3, TD3Config
+from memrl_core.replay import SequenceBatch
 
 WindowState = tuple[torch.Tensor, torch.Tensor] | None
 """The last ``<= k`` observations ``[N, L, *obs]`` and previous-action features ``[N, L, A]``
@@ -53,6 +57,14 @@ class ContextTD3(TD3):
 
     def initial_state(self, batch_size: int) -> WindowState:
         return None
+
+    def loss(
+        self, batch: SequenceBatch, with_actor: bool
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """TD3's losses on float32 observations (the networks' dtype)."""
+        if batch.obs.dtype == torch.float64:
+            batch = dataclasses.replace(batch, obs=batch.obs.float())
+        return super().loss(batch, with_actor)
 
     @torch.no_grad()
     def act(
