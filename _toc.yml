@@ -17,6 +17,7 @@ parts:
       - file: notebooks/05_passive_tmaze
       - file: notebooks/06_active_tmaze
       - file: notebooks/07_pixel_tasks
+      - file: notebooks/08_occlusion
   - caption: Back matter
     chapters:
       - file: book/references

@@ -114,7 +114,7 @@ def test_occlusion_spec_follows_the_paper():
             assert c.horizon == r.T == (200 if "Pendulum" in r.env else 1000)
             t = b.task(r.env)
             assert (c.env_steps, c.num_episodes, c.updates_per_step) == (t.env_steps, 0, 0.25)
-    # one worker trains them seed by seed, both encoders of a task one after the other
+    # the scheduling key: seed by seed, both encoders of a task one after the other
     ranked = sorted(OCCLUSION.runs("full"), key=lambda r: -r.cost())
     order = [(r.seed, r.env, r.arm) for r in ranked]
     assert order == [(s, t.env, a) for s in full.seeds for t in full.tasks for a in (LSTM, GPT)]

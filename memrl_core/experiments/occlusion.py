@@ -22,8 +22,8 @@ the Transformer less sample-efficient than the LSTM on most of them. Here:
 * what is bent to fit a shared 2-core CPU (the ``full`` budget is about 20 CPU-minutes for the
   whole grid, one worker): 9600 / 4800 environment steps per Pendulum-P / -V run and 3000 per
   HalfCheetah-P run instead of 1.5M, 3 seeds instead of 10, batches of :data:`BATCH`
-  sequences (paper: 64; an update costs about the same on this CPU down to 8, the LSTM being
-  sequential), learning rate :data:`LR` (paper: 3e-4; more learning per update within the
+  sequences (paper: 64; measured here, 8 times fewer sequences make an LSTM update only about
+  2.5 times cheaper), learning rate :data:`LR` (paper: 3e-4; more learning per update within the
   budget), bfloat16 autocast in the updates.
 
 A run is an :class:`OcclusionRunSpec` (a :class:`~memrl_core.experiments.specs.RunSpec` whose
@@ -147,10 +147,11 @@ class OcclusionRunSpec(RunSpec):
             horizon=self.T, device="cpu", threads=1)
 
     def cost(self) -> float:
-        """The scheduling key of :func:`~memrl_core.experiments.runner.reproduce` (largest
-        first). The grid runs on one worker, where the order does not change the total time,
-        so the key orders by seed, then task, then arm: a sweep stopped early has every task
-        with both encoders on its first seeds."""
+        """The scheduling key of :func:`~memrl_core.experiments.runner.reproduce`, which trains
+        the shortest episodes ``T`` first and, among equal ``T``, the largest key first. The
+        grid runs on one worker, where the order does not change the total time, so the key
+        orders by seed, then task, then arm: a sweep stopped early has both encoders of a task
+        on its first seeds."""
         b = self.budget
         envs = [t.env for t in b.tasks]
         rank = ((b.seeds.index(self.seed) * len(envs) + envs.index(self.env))
