@@ -12,7 +12,7 @@ and 5). The grid, the seeds, the episode budget and the evaluation schedule form
 The ``full`` budgets are bent from the paper's to fit about an hour of two worker processes
 on a 2-core CPU shared with other jobs (the paper: 8000 episodes on Passive and 4000 on Active
 T-Maze, ``T`` up to 1500 and 500, 10 seeds, on GPUs for days): fewer episodes (300), short
-mazes (``T <= 50`` passive, ``T <= 20`` active), 3 seeds (passive) or 5 (active) instead of
+mazes (``T <= 50`` passive, ``T <= 20`` active), 5 seeds instead of
 10, and bfloat16 autocast in the updates. The update ratio stays the paper's 0.25 gradient
 steps per environment step, the batch its 64 whole episodes, the epsilon schedule its
 ``linear(1, 1/T, 0.1 * num_episodes)``.
@@ -153,7 +153,6 @@ GPT_1 = Arm("gpt", 1, 1)
 GPT_2 = Arm("gpt", 2, 2)
 GPT_4 = Arm("gpt", 4, 4)
 SEEDS = (0, 1, 2, 3, 4)
-SEEDS_PASSIVE = (0, 1, 2)  # its T = 30 and 50 runs cost the most: 3 seeds fit the time
 _QUICK = Budget(Ts=(10,), seeds=(0,), num_episodes=100, eval_every=5)
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
@@ -161,7 +160,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
         name="passive-tmaze",
         title="Memory: Passive T-Maze (paper's Fig. 2 left and Fig. 3)",
         env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
-        full=Budget(Ts=(10, 20, 30, 50), seeds=SEEDS_PASSIVE, num_episodes=300, eval_every=5),
+        full=Budget(Ts=(10, 20, 30, 50), seeds=SEEDS, num_episodes=300, eval_every=5),
         reference=0.5, reference_label="optimal Markovian policy (0.5)"),
     ExperimentSpec(
         name="active-tmaze",
