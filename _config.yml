@@ -20,7 +20,7 @@ execute:
   execute_notebooks: force
   timeout: 900
   allow_errors: false
-  stderr_output: remove-warn
+  stderr_output: remove
 
 bibtex_bibfiles:
   - references.bib
