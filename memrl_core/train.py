@@ -54,6 +54,7 @@ METRICS = {
     "ddqn": ("critic_loss", "q_mean", "grad_norm"),
     "sac_discrete": ("critic_loss", "actor_loss", "entropy", "grad_norm"),
     "td3": ("critic_loss", "actor_loss", "grad_norm"),
+    "td3_context": ("critic_loss", "actor_loss", "grad_norm"),
 }
 _MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
 
@@ -67,7 +68,8 @@ class TrainConfig:
         "help": "episode length T, passed to the env as kwarg T (T-Mazes)"})
     env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
         "help": "other env kwargs, as JSON, e.g. '{\"T\": 50}'"})
-    algo: str = field(default="ddqn", metadata={"help": "ddqn | sac_discrete | td3"})
+    algo: str = field(default="ddqn", metadata={
+        "help": "ddqn | sac_discrete | td3 | td3_context (TD3 acting on its last context steps)"})
     encoder: str = field(default="lstm", metadata={"help": "sequence model: lstm | gpt"})
     layers: int = field(default=1, metadata={"help": "LSTM/GPT layers (paper: 1, 2, 4)"})
     heads: int = field(default=1, metadata={"help": "GPT attention heads (paper: 1, 2, 4)"})

@@ -10,15 +10,19 @@ from memrl_core.agents.common import NonFiniteError, RLConfig, SequenceAgent
 from memrl_core.agents.ddqn import DDQN, DDQNConfig, epsilon_schedule
 from memrl_core.agents.sac_discrete import SACDiscrete, SACDiscreteConfig
 from memrl_core.agents.td3 import TD3, TD3Config
+from memrl_core.agents.td3_context import ContextTD3, ContextTD3Config
 
 ALGOS = {
     "ddqn": (DDQN, DDQNConfig),
     "sac_discrete": (SACDiscrete, SACDiscreteConfig),
     "td3": (TD3, TD3Config),
+    "td3_context": (ContextTD3, ContextTD3Config),
 }
 
 __all__ = [
     "ALGOS",
+    "ContextTD3",
+    "ContextTD3Config",
     "DDQN",
     "TD3",
     "DDQNConfig",

@@ -85,15 +85,3 @@ class ContextTD3(TD3):
         self.train(was_training)
         return actions, (obs_w, prev_w)
 
-
-def _register() -> None:
-    """Make ``algo="td3_context"`` known to the trainer (add-only: the registries' existing
-    entries are untouched): :data:`memrl_core.agents.ALGOS` and the trainer's log columns."""
-    from memrl_core.agents import ALGOS
-    from memrl_core.train import METRICS
-
-    ALGOS.setdefault("td3_context", (ContextTD3, ContextTD3Config))
-    METRICS.setdefault("td3_context", METRICS["td3"])
-
-
-_register()

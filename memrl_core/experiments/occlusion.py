@@ -46,7 +46,6 @@ import gymnasium as gym
 import numpy as np
 from matplotlib.figure import Figure
 
-import memrl_core.agents.td3_context  # noqa: F401  (registers algo "td3_context")
 from memrl_core.budget import BUDGETS
 from memrl_core.experiments.results import final_performance, read_run_csv, results_dir
 from memrl_core.experiments.specs import Arm, RunSpec
