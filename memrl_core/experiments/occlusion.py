@@ -36,7 +36,6 @@ the grid resumably into ``runs/<budget>/<run-id>/`` and exports it to ``results/
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,7 +46,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from memrl_core.budget import BUDGETS
-from memrl_core.experiments.results import final_performance, read_run_csv, results_dir
+from memrl_core.experiments.results import final_performance, read_run_csv, read_runs_meta
 from memrl_core.experiments.specs import Arm, RunSpec
 from memrl_core.plotting import mean_ci95, plot_mean_ci
 from memrl_core.train import TrainConfig
@@ -239,12 +238,7 @@ def load_occlusion_results(budget: str = "full", root: Path | None = None) -> Oc
     occlusion --budget <budget>``)."""
     if budget not in BUDGETS:
         raise ValueError(f"budget must be one of {BUDGETS}, got {budget!r}")
-    folder = results_dir(OCCLUSION.name, budget, root)
-    meta_path = folder / "runs.json"
-    if not meta_path.exists():
-        raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
-                                f"occlusion --budget {budget}` first")
-    meta = json.loads(meta_path.read_text())
+    folder, meta = read_runs_meta(OCCLUSION.name, budget, root)
     arms = {a.key: a for a in OCCLUSION.arms}
     runs = []
     for run_id, m in sorted(meta["runs"].items()):

@@ -34,7 +34,6 @@ per environment step.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,7 +57,7 @@ from memrl_core.experiments.results import (
     ExperimentResults,
     RunResult,
     read_run_csv,
-    results_dir,
+    read_runs_meta,
 )
 from memrl_core.experiments.specs import Arm, ExperimentSpec, RunSpec
 from memrl_core.train import TrainConfig
@@ -221,12 +220,7 @@ def load_pixel_results(experiment: str, budget: str = "full",
     if budget not in BUDGETS:
         raise ValueError(f"budget must be one of {BUDGETS}, got {budget!r}")
     spec = get_pixel_experiment(experiment)
-    folder = results_dir(experiment, budget, root)
-    meta_path = folder / "runs.json"
-    if not meta_path.exists():
-        raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
-                                f"{experiment} --budget {budget}` first")
-    meta = json.loads(meta_path.read_text())
+    folder, meta = read_runs_meta(experiment, budget, root)
     arms = {a.key: a for a in spec.arms}
     runs = []
     for run_id, m in sorted(meta["runs"].items()):

@@ -147,18 +147,25 @@ def read_run_csv(path: Path) -> dict[str, np.ndarray]:
             if k not in ("env", "encoder")}
 
 
+def read_runs_meta(experiment: str, budget: str,
+                   root: Path | None = None) -> tuple[Path, dict[str, Any]]:
+    """The results folder of ``experiment`` at ``budget`` and its parsed ``runs.json``; raises
+    ``FileNotFoundError`` (saying which ``reproduce`` command makes it) if there is none."""
+    folder = results_dir(experiment, budget, root)
+    meta_path = folder / "runs.json"
+    if not meta_path.exists():
+        raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
+                                f"{experiment} --budget {budget}` first")
+    return folder, json.loads(meta_path.read_text())
+
+
 def load_results(experiment: str, budget: str = "full",
                  root: Path | None = None) -> ExperimentResults:
     """Read ``runs.json`` and the CSVs of the runs it lists that belong to the spec's grid
     (arms, ``T`` and seeds of its budget). Raises ``FileNotFoundError`` if the experiment has
     no results there yet (run ``python -m memrl_core reproduce``)."""
     spec = get_experiment(experiment)
-    folder = results_dir(experiment, budget, root)
-    meta_path = folder / "runs.json"
-    if not meta_path.exists():
-        raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
-                                f"{experiment} --budget {budget}` first")
-    meta = json.loads(meta_path.read_text())
+    folder, meta = read_runs_meta(experiment, budget, root)
     arms = {a.key: a for a in spec.arms}
     grid = spec.budget(meta["budget"])
     runs = []
