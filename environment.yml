@@ -7,7 +7,7 @@ dependencies:
   - python>=3.10
   - pip
   - pip:
-      - torch>=2.1,<3
+      - torch>=2.4,<3
       - gymnasium>=1.0,<2
       - numpy>=1.26,<3
       - matplotlib>=3.8,<4

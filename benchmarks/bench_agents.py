@@ -9,6 +9,7 @@ Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
     .venv/bin/python benchmarks/bench_agents.py                      # everything
     .venv/bin/python benchmarks/bench_agents.py --only update --threads 1 2 --bf16 0 1
     .venv/bin/python benchmarks/bench_agents.py --attention math     # unfused attention
+    .venv/bin/python benchmarks/bench_agents.py --lstm-path autocast  # autocast's own LSTM
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from memrl_core.agents import DDQN, DDQNConfig
 from memrl_core.envs import PassiveTMazeVectorEnv
 from memrl_core.models import ModelConfig
 from memrl_core.models import gpt as gpt_module
+from memrl_core.models.lstm import LSTMEncoder
 from memrl_core.replay import EpisodicReplay
 from memrl_core.train import TrainConfig, play, train
 
@@ -38,6 +40,12 @@ def math_attention(q, k, v, dropout_p=0.0, is_causal=False):
         T, S = s.shape[-2:]
         s = s.masked_fill(torch.ones(T, S, dtype=torch.bool).triu(1), float("-inf"))
     return F.dropout(s.softmax(-1), dropout_p) @ v
+
+
+def autocast_lstm_forward(self, x, mask=None):
+    """``LSTMEncoder.forward`` without its own bfloat16 path: autocast's LSTM, to compare."""
+    z, _ = self.lstm(x)
+    return z if mask is None else z * mask.unsqueeze(-1).to(z.dtype)
 
 
 def make_agent(T: int, encoder: str, bf16: bool) -> tuple[DDQN, EpisodicReplay]:
@@ -96,13 +104,19 @@ def main() -> None:
     p.add_argument("--bf16", type=int, nargs="+", default=[0, 1])
     p.add_argument("--encoders", nargs="+", default=["lstm", "gpt"])
     p.add_argument("--attention", choices=["fused", "math"], default="fused")
+    p.add_argument("--lstm-path", choices=["own", "autocast"], default="own",
+                   help="under bf16: the encoder's bfloat16 LSTM, or autocast's LSTM")
+    p.add_argument("--perfect-threads", type=int, default=1,
+                   help="torch threads of the time-to-first-perfect runs")
     p.add_argument("--seeds", type=int, default=3)
     args = p.parse_args()
     parts = args.only or ["update", "act", "perfect"]
     if args.attention == "math":
         gpt_module.F = type("F", (), {"scaled_dot_product_attention": staticmethod(
             math_attention)})
-    print(f"torch {torch.__version__}, attention {args.attention}")
+    if args.lstm_path == "autocast":
+        LSTMEncoder.forward = autocast_lstm_forward
+    print(f"torch {torch.__version__}, attention {args.attention}, LSTM path {args.lstm_path}")
     if "update" in parts:
         for threads in args.threads:
             torch.set_num_threads(threads)
@@ -119,12 +133,13 @@ def main() -> None:
                 print(f"acting  T={T:<3} {enc:<4}: {acting_steps_per_s(T, enc):8.0f} env steps/s "
                       "(64 envs, threads=1)", flush=True)
     if "perfect" in parts:
+        torch.set_num_threads(args.perfect_threads)
         for enc in args.encoders:
             for bf16 in args.bf16:
                 res = [time_to_perfect(21, enc, s, bool(bf16)) for s in range(args.seeds)]
                 cells = [f"seed {s}: {w:.1f} s, {e:.0f} ep" for s, (w, e) in enumerate(res)]
                 print(f"first eval return 1.0, T=21 {enc:<4} {'bf16' if bf16 else 'fp32'} "
-                      f"threads=1: " + "; ".join(cells), flush=True)
+                      f"threads={args.perfect_threads}: " + "; ".join(cells), flush=True)
 
 
 if __name__ == "__main__":

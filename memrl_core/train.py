@@ -260,6 +260,17 @@ def _hardware(device: torch.device) -> dict[str, Any]:
     return hw
 
 
+def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
+    """Raise ``ValueError`` if ``run_dir/config.json`` holds a run of another config (a finished
+    or a half-done one): its log and checkpoint must not be reused or mixed with this one."""
+    meta_path = Path(run_dir) / "config.json"
+    if meta_path.exists():
+        saved = json.loads(meta_path.read_text())["config"]
+        if saved != json.loads(json.dumps(dataclasses.asdict(config))):
+            raise ValueError(f"{run_dir} holds a run of a different config; use a new run_dir "
+                             "(or delete that one to train it again)")
+
+
 def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> TrainResult:
     """Run (or resume, or return the finished) ``config`` in ``run_dir`` (module docstring).
 
@@ -269,17 +280,14 @@ def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> Tr
     horizon = config.validate()
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    check_run_dir(config, run_dir)
     if (run_dir / "done").exists():
         return TrainResult(run_dir, read_log(run_dir))
     device = resolve_device(config.device)
     torch.set_num_threads(config.threads or 1)
     cfg_dict = dataclasses.asdict(config)
     meta_path = run_dir / "config.json"
-    if meta_path.exists():
-        saved = json.loads(meta_path.read_text())["config"]
-        if saved != json.loads(json.dumps(cfg_dict)):
-            raise ValueError(f"{run_dir} holds a run of a different config; use a new run_dir")
-    else:
+    if not meta_path.exists():
         meta = {"config": cfg_dict, "seed": config.seed,
                 "agent_config": dataclasses.asdict(config.agent_config()),
                 "model_config": dataclasses.asdict(config.model_config()),

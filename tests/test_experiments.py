@@ -210,6 +210,13 @@ def test_reproduce_writes_results_and_skips_finished_runs(tiny, tmp_path):
     assert sorted(json.loads((folder / "runs.json").read_text())["runs"]) == [
         "passive-T4-lstm-1l-s0"]
     assert sorted(p.name for p in folder.glob("*.csv")) == ["passive-T4-lstm-1l-s0.csv"]
+    # a changed spec meets the finished folder of the old one: an error, nothing reused
+    EXPERIMENTS["tiny"] = dataclasses.replace(
+        TINY, quick=dataclasses.replace(TINY.quick, seeds=(0,), num_episodes=25))
+    with pytest.raises(ValueError, match="passive-T4-lstm-1l-s0 holds a run of a different"):
+        reproduce(["tiny"], "quick", workers=1, results_root=tmp_path / "res2",
+                  work_root=tmp_path / "work", log=logs.append)
+    assert not (tmp_path / "res2" / "tiny" / "passive-T4-lstm-1l-s0.csv").exists()
 
 
 def test_reproduce_resumes_a_killed_run(tiny, tmp_path):

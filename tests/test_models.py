@@ -1,5 +1,6 @@
 """The sequence encoders' contract: incremental form = full forward, causality, masks, PE."""
 
+import copy
 import math
 
 import gymnasium as gym
@@ -119,3 +120,27 @@ def test_pixel_embedder_on_random_images():
     assert z.shape == (4, 6, 128)
     with pytest.raises(ValueError, match="too small"):
         PixelEmbedder((3, 2, 2))
+
+
+@pytest.mark.parametrize("layers", [1, 2])
+def test_lstm_under_bf16_autocast_matches_the_plain_lstm_in_bfloat16(layers):
+    """Under bf16 autocast the encoder runs its own bfloat16 path (module docstring of
+    :mod:`memrl_core.models.lstm`): the same outputs as ``nn.LSTM`` in bfloat16 (a bfloat16
+    copy of the module fed bfloat16 inputs), and float32 gradients on the float32 weights
+    that equal the bfloat16 copy's gradients cast up."""
+    torch.manual_seed(0)
+    enc = LSTMEncoder(12, 32, layers)
+    ref = copy.deepcopy(enc.lstm).to(torch.bfloat16)
+    x = torch.randn(5, 9, 12)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        z = enc(x)
+        z_autocast, _ = enc.lstm(x)  # autocast's own LSTM path: the same numbers, slower
+    z_ref, _ = ref(x.to(torch.bfloat16))
+    assert z.dtype == torch.bfloat16
+    torch.testing.assert_close(z, z_ref, rtol=0, atol=0)
+    torch.testing.assert_close(z, z_autocast, rtol=0, atol=0)
+    z.float().square().sum().backward()
+    z_ref.float().square().sum().backward()
+    for p, q in zip(enc.lstm.parameters(), ref.parameters(), strict=True):
+        assert p.grad.dtype == torch.float32
+        torch.testing.assert_close(p.grad, q.grad.float(), rtol=1e-2, atol=1e-2)

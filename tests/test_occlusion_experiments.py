@@ -113,7 +113,8 @@ def test_occlusion_spec_follows_the_paper():
                     agent.policy_delay) == (0.1, 0.2, 0.5, 2)
             assert c.horizon == r.T == (200 if "Pendulum" in r.env else 1000)
             t = b.task(r.env)
-            assert (c.env_steps, c.num_episodes, c.updates_per_step) == (t.env_steps, 0, 0.25)
+            assert (c.env_steps, c.num_episodes, c.updates_per_step) == (
+                t.env_steps, 0, t.updates_per_step)
     # the scheduling key: seed by seed, both encoders of a task one after the other
     ranked = sorted(OCCLUSION.runs("full"), key=lambda r: -r.cost())
     order = [(r.seed, r.env, r.arm) for r in ranked]

@@ -46,6 +46,8 @@ def test_run_folder_contents(tmp_path):
     assert (tmp_path / "log.csv").stat().st_mtime_ns == mtime
     with pytest.raises(ValueError, match="different config"):
         train(small(encoder="lstm", seed=1), _copy_meta(tmp_path), progress=False)
+    with pytest.raises(ValueError, match="different config"):  # finished, but not this run
+        train(small(encoder="lstm", seed=1), tmp_path, progress=False)
 
 
 def _copy_meta(src: Path) -> Path:

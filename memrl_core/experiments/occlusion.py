@@ -18,13 +18,14 @@ the Transformer less sample-efficient than the LSTM on most of them. Here:
   (``TrainConfig.context = 64``); one layer, the paper's encoder sizes (Tables 2 and 3) and RL
   hyperparameters (Table 4: MLPs (256, 256), ``gamma = 0.99``, ``tau = 0.005``, exploration
   noise 0.1, target noise 0.2 clipped at 0.5, policy delay 2);
-* the reference implementation's 0.25 gradient updates per environment step;
-* what is bent to fit a shared 2-core CPU (the ``full`` budget is about 20 CPU-minutes for the
-  whole grid, one worker): 9600 / 4800 environment steps per Pendulum-P / -V run and 3000 per
-  HalfCheetah-P run instead of 1.5M, 3 seeds instead of 10, batches of :data:`BATCH`
-  sequences (paper: 64; measured here, 8 times fewer sequences make an LSTM update only about
-  2.5 times cheaper), learning rate :data:`LR` (paper: 3e-4; more learning per update within the
-  budget), bfloat16 autocast in the updates.
+* what is bent to fit a shared 2-core CPU (the ``full`` grid is about 110 CPU-minutes, two
+  workers for under an hour): 20000 environment steps per Pendulum-P / -V run and 6000 per
+  HalfCheetah-P run (six episodes: enough to run the body end to end, not to learn it) instead
+  of 1.5M, 3 seeds instead of 10, :data:`UPDATES_PER_STEP` gradient updates per environment
+  step (the T-Mazes' 0.25 doubled: in a pilot on Pendulum-P the LSTM began the swing-up only
+  after about 9000 updates), batches of :data:`BATCH` sequences (paper: 64), learning rate
+  :data:`LR` (paper: 3e-4; more learning per update within the budget), bfloat16 autocast in
+  the updates.
 
 A run is an :class:`OcclusionRunSpec` (a :class:`~memrl_core.experiments.specs.RunSpec` whose
 ``T`` is the task's episode length), so :func:`~memrl_core.experiments.runner.reproduce` trains
@@ -52,8 +53,9 @@ from memrl_core.plotting import mean_ci95, plot_mean_ci
 from memrl_core.train import TrainConfig
 
 CONTEXT = 64  # the paper's context length on the occlusion tasks (App. D.1)
-BATCH = 8  # sequences per update (paper: 64)
+BATCH = 32  # sequences per update (paper: 64)
 LR = 1e-3  # Adam learning rate (paper: 3e-4)
+UPDATES_PER_STEP = 0.5  # gradient updates per environment step in the full budget
 HORIZONS = {"Pendulum": 200, "HalfCheetah": 1000}
 TASK_NAMES = {f"memrl/{body}-{part}-v0": f"{body}-{part}"
               for body in HORIZONS for part in ("P", "V")}
@@ -186,12 +188,13 @@ OCCLUSION = OcclusionSpec(
     name="occlusion",
     title="Short-term memory: -P / -V occlusion tasks, TD3 with LSTM or GPT (paper's Sec. 5.3)",
     arms=OCCLUSION_ARMS,
-    quick=OcclusionBudget(tasks=(TaskBudget("memrl/Pendulum-P-v0", 400, 2, 2),), seeds=(0,),
-                          eval_episodes=2),
+    quick=OcclusionBudget(
+        tasks=(TaskBudget("memrl/Pendulum-P-v0", 400, 2, 2, UPDATES_PER_STEP),), seeds=(0,),
+        eval_episodes=2),
     full=OcclusionBudget(
-        tasks=(TaskBudget("memrl/Pendulum-P-v0", 9600, 4, 4),
-               TaskBudget("memrl/Pendulum-V-v0", 4800, 4, 4),
-               TaskBudget("memrl/HalfCheetah-P-v0", 3000, 1, 1)),
+        tasks=(TaskBudget("memrl/Pendulum-P-v0", 20000, 4, 4, UPDATES_PER_STEP),
+               TaskBudget("memrl/Pendulum-V-v0", 20000, 4, 4, UPDATES_PER_STEP),
+               TaskBudget("memrl/HalfCheetah-P-v0", 6000, 1, 1, UPDATES_PER_STEP)),
         seeds=(0, 1, 2)),
     agent=(("bf16", True), ("batch_size", BATCH), ("lr", LR), ("context", CONTEXT)),
 )

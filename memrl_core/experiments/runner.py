@@ -33,7 +33,7 @@ from memrl_core.experiments.results import (
     write_run_csv,
 )
 from memrl_core.experiments.specs import RunSpec, get_experiment
-from memrl_core.train import TrainConfig, read_log, train
+from memrl_core.train import TrainConfig, check_run_dir, read_log, train
 
 CPU_FILE = "cpu_s.json"
 
@@ -149,6 +149,7 @@ def reproduce(
         need = [n for n in users[rid] if not folders[n].has(run)]
         if not need:
             continue
+        check_run_dir(run.config(), work / rid)  # a folder left by an older spec: stop here
         if (work / rid / "done").exists():  # trained before, not exported yet
             for n in need:
                 folders[n].add(run, work / rid)

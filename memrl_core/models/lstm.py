@@ -12,12 +12,21 @@
 Padding is always on the right (episodes start at ``t = 1``), so with a causal model the padded
 steps never influence the valid ones: ``mask`` is accepted for the contract and outputs at
 ``mask = False`` positions are set to zero.
+
+Mixed precision: under a bfloat16 ``torch.autocast`` (the agents' ``bf16`` option) ``forward``
+casts the weights and the input to bfloat16 itself and runs the LSTM with autocast off. On CPU,
+autocast's own LSTM path runs the recurrence twice: measured here (batch 64, 22 steps, forward
+and backward, one thread) this path took 2.3 times less time, and a whole DDQN update about 12%
+less (``benchmarks/bench_agents.py --lstm-path``). It computes the same numbers as autocast's
+path, bit for bit (tested). The weights stay float32; the casts are differentiable, so their
+gradients arrive in float32.
 """
 
 from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.func import functional_call
 
 LSTMState = tuple[torch.Tensor, torch.Tensor]
 
@@ -34,7 +43,14 @@ class LSTMEncoder(nn.Module):
         self.out_dim = hidden_size
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
-        z, _ = self.lstm(x)
+        device = x.device.type
+        if torch.is_autocast_enabled(device) and \
+                torch.get_autocast_dtype(device) == torch.bfloat16:
+            with torch.autocast(device, enabled=False):
+                weights = {n: p.to(torch.bfloat16) for n, p in self.lstm.named_parameters()}
+                z, _ = functional_call(self.lstm, weights, (x.to(torch.bfloat16),))
+        else:
+            z, _ = self.lstm(x)
         return z if mask is None else z * mask.unsqueeze(-1).to(z.dtype)
 
     def initial_state(self, batch_size: int) -> LSTMState:
