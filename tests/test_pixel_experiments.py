@@ -14,13 +14,12 @@ from memrl_core.envs.channels_first import ChannelsFirst, make_channels_first
 from memrl_core.envs.scripted import visual_match_oracle
 from memrl_core.envs.tmaze import PassiveTMaze
 from memrl_core.envs.visual_match import PassiveVisualMatch
-from memrl_core.experiments import EXPERIMENTS, get_experiment, reproduce
+from memrl_core.experiments import EXPERIMENTS, get_experiment, load_results, reproduce
 from memrl_core.experiments.pixel import (
     KEY_TO_DOOR,
     VISUAL_MATCH,
     PixelBudget,
     get_pixel_experiment,
-    load_pixel_results,
     result_phase2_lens,
     scripted_references,
 )
@@ -149,7 +148,7 @@ def test_quick_visual_match_runs_end_to_end_and_logs_success(quick_results):
     spec = get_experiment("visual-match")
     b = spec.quick
     T = b.phase1_len + b.phase2_lens[0] + b.phase3_len
-    res = load_pixel_results("visual-match", "quick", quick_results / "results")
+    res = load_results("visual-match", "quick", quick_results / "results")
     assert sorted(r.arm.encoder for r in res.runs) == ["gpt", "lstm"]
     assert result_phase2_lens(res) == [b.phase2_lens[0]]
     for r in res.runs:
@@ -170,11 +169,11 @@ def test_quick_visual_match_runs_end_to_end_and_logs_success(quick_results):
     assert again == []  # nothing left to train: the same CSVs stay
 
 
-def test_load_pixel_results_without_results_says_how_to_make_them(tmp_path):
+def test_load_results_of_a_pixel_task_without_results_says_how_to_make_them(tmp_path):
     with pytest.raises(FileNotFoundError, match="reproduce key-to-door"):
-        load_pixel_results("key-to-door", "full", tmp_path)
+        load_results("key-to-door", "full", tmp_path)
     with pytest.raises(ValueError, match="budget must be one of"):
-        load_pixel_results("key-to-door", "medium", tmp_path)
+        load_results("key-to-door", "medium", tmp_path)
 
 
 # ------------------------------------------------------------------ references and figures
@@ -213,7 +212,7 @@ def test_figures_and_widget(quick_results):
     import ipywidgets as widgets
     import matplotlib.pyplot as plt
 
-    res = load_pixel_results("visual-match", "quick", quick_results / "results")
+    res = load_results("visual-match", "quick", quick_results / "results")
     refs = {5: scripted_references(res.spec, 5, episodes=3, budget="quick")}
     fig = summary_figure(res, refs)
     assert len(fig.axes) == 2

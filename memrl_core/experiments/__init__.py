@@ -54,7 +54,6 @@ from memrl_core.experiments.pixel import (  # noqa: E402
     PixelExperimentSpec,
     PixelRunSpec,
     get_pixel_experiment,
-    load_pixel_results,
     scripted_references,
 )
 
@@ -65,7 +64,6 @@ __all__ += [
     "PixelExperimentSpec",
     "PixelRunSpec",
     "get_pixel_experiment",
-    "load_pixel_results",
     "scripted_references",
 ]
 

@@ -17,9 +17,11 @@ App. C) on the CNN embedder of Tables 2 and 3 (channels (8, 16), kernel 2, strid
 A :class:`PixelExperimentSpec` is an :class:`~memrl_core.experiments.specs.ExperimentSpec`
 whose runs are :class:`PixelRunSpec` s, so :func:`~memrl_core.experiments.runner.reproduce`
 trains them, resumably, into ``runs/<budget>/<run-id>/`` and exports them to
-``results/<experiment>/`` as it does for the T-Mazes. The grid of a :class:`PixelBudget` is the
-phase-2 length; the first and last phases keep fixed lengths, so a run's episode length is
-``T = phase1_len + phase2_len + phase3_len`` (the ``T`` column of its CSV).
+``results/<experiment>/`` as it does for the T-Mazes, and
+:func:`~memrl_core.experiments.results.load_results` reads them back. The grid of a
+:class:`PixelBudget` is the phase-2 length; the first and last phases keep fixed lengths, so a
+run's episode length is ``T = phase1_len + phase2_len + phase3_len`` (the ``T`` column of its
+CSV, :meth:`PixelExperimentSpec.run_T` of its config).
 
 Scale. The paper runs phase-2 lengths up to 1000 (Visual Match) and 500 (Key-to-Door) on GPUs;
 the ``full`` budgets here are bent to about 25 CPU-minutes on one core for both experiments
@@ -35,7 +37,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -43,7 +44,6 @@ import numpy as np
 import torch
 
 from memrl_core.agents.sac_discrete import SACDiscrete
-from memrl_core.budget import BUDGETS
 from memrl_core.envs.key_to_door import KeyToDoor
 from memrl_core.envs.scripted import (
     evaluate,
@@ -55,9 +55,6 @@ from memrl_core.envs.scripted import (
 from memrl_core.envs.visual_match import PassiveVisualMatch
 from memrl_core.experiments.results import (
     ExperimentResults,
-    RunResult,
-    read_run_csv,
-    read_runs_meta,
 )
 from memrl_core.experiments.specs import Arm, ExperimentSpec, RunSpec
 from memrl_core.train import TrainConfig
@@ -171,6 +168,10 @@ class PixelExperimentSpec(ExperimentSpec):
     def task(self) -> str:
         return PIXEL_TASK_NAMES[self.env]
 
+    def run_T(self, config: dict[str, Any]) -> int:
+        """A run's episode length: the sum of its three phase lengths (its ``env_kwargs``)."""
+        return sum(int(config["env_kwargs"][f"phase{i}_len"]) for i in (1, 2, 3))
+
     def make_task(self, phase2_len: int, budget: str = "full") -> PassiveVisualMatch | KeyToDoor:
         """The raw task (``(5, 5, 3)`` uint8 observations, for drawing and the scripted
         references) with this spec's first and last phases at ``budget``."""
@@ -210,28 +211,6 @@ def get_pixel_experiment(name: str) -> PixelExperimentSpec:
     if name not in PIXEL_EXPERIMENTS:
         raise ValueError(f"experiment must be one of {tuple(PIXEL_EXPERIMENTS)}, got {name!r}")
     return PIXEL_EXPERIMENTS[name]
-
-
-def load_pixel_results(experiment: str, budget: str = "full",
-                       root: Path | None = None) -> ExperimentResults:
-    """Read ``runs.json`` and every run CSV of a pixel experiment. A run's ``T`` is its
-    episode length (``spec.budget(budget).phase2_of(T)`` is its phase-2 length). Raises
-    ``FileNotFoundError`` if there are no results yet (run ``python -m memrl_core reproduce``)."""
-    if budget not in BUDGETS:
-        raise ValueError(f"budget must be one of {BUDGETS}, got {budget!r}")
-    spec = get_pixel_experiment(experiment)
-    folder, meta = read_runs_meta(experiment, budget, root)
-    arms = {a.key: a for a in spec.arms}
-    runs = []
-    for run_id, m in sorted(meta["runs"].items()):
-        c = m["config"]
-        key = Arm(c["encoder"], c["layers"], c["heads"]).key
-        if key not in arms:
-            continue
-        T = sum(int(c["env_kwargs"][f"phase{i}_len"]) for i in (1, 2, 3))
-        runs.append(RunResult(run_id, arms[key], T, int(c["seed"]),
-                              read_run_csv(folder / f"{run_id}.csv"), m))
-    return ExperimentResults(spec, meta["budget"], runs, meta)
 
 
 def result_phase2_lens(results: ExperimentResults) -> list[int]:

@@ -163,18 +163,21 @@ def load_results(experiment: str, budget: str = "full",
                  root: Path | None = None) -> ExperimentResults:
     """Read ``runs.json`` and the CSVs of the runs it lists that belong to the spec's grid
     (arms, ``T`` and seeds of its budget). Raises ``FileNotFoundError`` if the experiment has
-    no results there yet (run ``python -m memrl_core reproduce``)."""
+    no results there yet (run ``python -m memrl_core reproduce``). A run's ``T`` is what the
+    spec reads from its config (:meth:`ExperimentSpec.run_T`: the pixel tasks' episode length
+    is the sum of their phases)."""
     spec = get_experiment(experiment)
+    spec.budget(budget)  # a bad budget name: ValueError before any file is read
     folder, meta = read_runs_meta(experiment, budget, root)
     arms = {a.key: a for a in spec.arms}
     grid = spec.budget(meta["budget"])
     runs = []
     for run_id, m in sorted(meta["runs"].items()):
         c = m["config"]
-        arm = Arm(c["encoder"], c["layers"], c["heads"])
-        if arm.key not in arms or c["T"] not in grid.Ts or c["seed"] not in grid.seeds:
+        arm, T = Arm(c["encoder"], c["layers"], c["heads"]), spec.run_T(c)
+        if arm.key not in arms or T not in grid.Ts or c["seed"] not in grid.seeds:
             continue  # a run of another grid (say, a longer sweep that was cut short)
-        runs.append(RunResult(run_id, arms[arm.key], int(c["T"]), int(c["seed"]),
+        runs.append(RunResult(run_id, arms[arm.key], T, int(c["seed"]),
                               read_run_csv(folder / f"{run_id}.csv"), m))
     return ExperimentResults(spec, meta["budget"], runs, meta)
 
