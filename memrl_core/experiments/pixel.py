@@ -155,14 +155,10 @@ class PixelRunSpec(RunSpec):
 @dataclass(frozen=True)
 class PixelExperimentSpec(ExperimentSpec):
     """One pixel-task figure; ``quick`` and ``full`` are :class:`PixelBudget` s and
-    ``reference`` is the success rate of the paper's reference policy (dashed line)."""
+    ``reference`` is the success rate of the paper's reference policy (dashed line). Its
+    sweep (:meth:`runs`) is arms x phase-2 lengths (as episode lengths ``T``) x seeds."""
 
-    def runs(self, budget: str) -> list[RunSpec]:
-        """Every run at ``budget``: arms x phase-2 lengths x seeds, in that order."""
-        b = self.budget(budget)
-        b.validate()
-        return [PixelRunSpec(self.name, self.env, arm, T, seed, budget, b, self.agent)
-                for arm in self.arms for T in b.Ts for seed in b.seeds]
+    run_class = PixelRunSpec
 
     @property
     def task(self) -> str:

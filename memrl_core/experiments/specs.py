@@ -26,7 +26,7 @@ their GPT (2, 2) runs (trained once).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from memrl_core.budget import BUDGETS
 from memrl_core.train import TrainConfig
@@ -119,7 +119,10 @@ class RunSpec:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """One figure: a task, its arms, a reference line, and the ``quick``/``full`` budgets."""
+    """One figure: a task, its arms, a reference line, and the ``quick``/``full`` budgets.
+    ``run_class`` is the kind of :class:`RunSpec` its sweep is made of."""
+
+    run_class: ClassVar[type[RunSpec]] = RunSpec
 
     name: str
     title: str
@@ -144,7 +147,7 @@ class ExperimentSpec:
         """Every run of the sweep at ``budget``: arms x ``T`` x seeds, in that order."""
         b = self.budget(budget)
         b.validate()
-        return [RunSpec(self.name, self.env, arm, T, seed, budget, b, self.agent)
+        return [self.run_class(self.name, self.env, arm, T, seed, budget, b, self.agent)
                 for arm in self.arms for T in b.Ts for seed in b.seeds]
 
     @property
