@@ -69,30 +69,32 @@ def _strip_wall(log):
 
 
 def test_kill_9_resume_gives_the_same_log(tmp_path):
-    """SIGKILL a CLI run at a few moments (one right after a checkpoint appears, others later),
-    resume it each time, and compare with an uninterrupted run (wall_s aside)."""
+    """SIGKILL a CLI run shortly after each of its first checkpoints, resume it each time, and
+    compare with an uninterrupted run (wall_s aside)."""
     ref = tmp_path / "ref"
     subprocess.run(_cli_args(ref), check=True, cwd=ROOT, capture_output=True)
+    ref_log = _strip_wall(read_log(ref))
     run = tmp_path / "killed"
+    ckpt = run / "checkpoint.pt"
     kills = 0
-    for delay in (0.0, 0.4, 0.8):
+    for delay in (0.0, 0.05, 0.1):
+        t0 = ckpt.stat().st_mtime_ns if ckpt.exists() else 0
         proc = subprocess.Popen(_cli_args(run), cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        ckpt = run / "checkpoint.pt"
-        t0 = ckpt.stat().st_mtime if ckpt.exists() else 0
-        while proc.poll() is None and (not ckpt.exists() or ckpt.stat().st_mtime == t0):
-            time.sleep(0.02)
+        while proc.poll() is None and (not ckpt.exists() or ckpt.stat().st_mtime_ns == t0):
+            time.sleep(0.01)  # wait for this process's first new checkpoint
         time.sleep(delay)
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             kills += 1
         proc.wait()
-        assert not (run / "done").exists() or proc.returncode == 0
+        # ``done`` is written last: wherever the kill landed, it never marks an unfinished log
+        assert not (run / "done").exists() or _strip_wall(read_log(run)) == ref_log
     assert kills >= 2
     subprocess.run(_cli_args(run), check=True, cwd=ROOT, capture_output=True)
     assert (run / "done").exists()
-    ref_log, log = read_log(ref), read_log(run)
-    assert len(log) == 6 and _strip_wall(log) == _strip_wall(ref_log)
+    log = read_log(run)
+    assert len(log) == 6 and _strip_wall(log) == ref_log
 
 
 def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
