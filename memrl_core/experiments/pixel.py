@@ -8,11 +8,11 @@ The paper's pixel experiments (Ni et al. 2023, Sec. 5.1 and 5.2; tasks of Hung e
 * ``key-to-door``: Key-to-Door, success rate against the phase-2 length (the credit-assignment
   length), LSTM against GPT (the paper's Fig. 4, right: no advantage for the Transformer).
 
-Both use SAC-Discrete (:mod:`memrl_core.agents.sac_discrete`, the paper's Table 4: fixed
-temperature 0.1, the shared encoder with the critic frozen in the actor loss, ``L_sha-ours`` of
-App. C) on the CNN embedder of Tables 2 and 3 (channels (8, 16), kernel 2, stride 1, embedding
-100, no action embedding), reading the tasks through
-:class:`~memrl_core.envs.channels_first.ChannelsFirst`.
+Both use SAC-Discrete (:mod:`memrl_core.agents.sac_discrete`: the shared encoder with the
+critic frozen in the actor loss, ``L_sha-ours`` of App. C) on the CNN embedder of Tables 2 and 3
+(channels (8, 16), kernel 2, stride 1, embedding 100, no action embedding), reading the tasks
+through :class:`~memrl_core.envs.channels_first.ChannelsFirst`. The temperature is 0.01, not
+Table 4's 0.1 (see Scale).
 
 A :class:`PixelExperimentSpec` is an :class:`~memrl_core.experiments.specs.ExperimentSpec`
 whose runs are :class:`PixelRunSpec` s, so :func:`~memrl_core.experiments.runner.reproduce`
@@ -23,14 +23,15 @@ trains them, resumably, into ``runs/<budget>/<run-id>/`` and exports them to
 run's episode length is ``T = phase1_len + phase2_len + phase3_len`` (the ``T`` column of its
 CSV, :meth:`PixelExperimentSpec.run_T` of its config).
 
-Scale. The paper runs phase-2 lengths up to 1000 (Visual Match) and 500 (Key-to-Door) on GPUs;
-the ``full`` budgets here are bent to about 25 CPU-minutes on one core for both experiments
-together (see :data:`PIXEL_EXPERIMENTS`): phase-2 lengths 5, 10 and 20, short first and last
-phases, 200 episodes per run (120 on Key-to-Door), 3 seeds, bfloat16 autocast in the updates,
-32 sequences per batch and a learning rate of 1e-3 (paper: 64 and 3e-4; in a one-seed pilot on
-Visual Match, phase-2 length 5, 300 episodes, these ended with a greedy return of 3.45 against
-2.25, in two thirds of the CPU time). The update ratio stays the paper's 0.25 gradient steps
-per environment step.
+Scale. The paper runs phase-2 lengths up to 1000 (Visual Match) and 500 (Key-to-Door) on GPUs
+for up to 10M steps. The ``full`` budgets here are bent to about 2.5 CPU-hours for both
+experiments together: phase-2 lengths 5 and 10, short first and last phases, 3000 episodes per
+run, 3 seeds, bfloat16 autocast in the updates, 32 sequences per batch and a learning rate of
+1e-3 (paper: 64 and 3e-4), and an entropy temperature of 0.01. In pilots on Visual Match
+(phase-2 length 5, GPT, 3000 episodes, 3 seeds) the paper's temperature 0.1 left the greedy
+success at the Markovian 1/3 in every seed (GPT reached 1.0 only after about 5500 episodes, in
+a 10 000-episode run), while 0.01 reached 0.70 to 0.93. The update ratio stays the paper's 0.25
+gradient steps per environment step.
 """
 
 from __future__ import annotations
@@ -178,7 +179,7 @@ class PixelExperimentSpec(ExperimentSpec):
 
 LSTM = Arm("lstm")
 GPT = Arm("gpt", 1, 1)
-_AGENT = (("bf16", True), ("batch_size", 32), ("lr", 1e-3))
+_AGENT = (("bf16", True), ("batch_size", 32), ("lr", 1e-3), ("alpha", 0.01))
 
 PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
     PixelExperimentSpec(
@@ -187,8 +188,8 @@ PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
         env=VISUAL_MATCH, arms=(LSTM, GPT),
         quick=PixelBudget(phase2_lens=(5,), seeds=(0,), num_episodes=24, eval_every=8,
                           phase1_len=2, phase3_len=9, eval_episodes=8),
-        full=PixelBudget(phase2_lens=(5, 10, 20), seeds=(0, 1, 2), num_episodes=200,
-                         eval_every=25, phase1_len=2, phase3_len=9),
+        full=PixelBudget(phase2_lens=(5, 10), seeds=(0, 1, 2), num_episodes=3000,
+                         eval_every=250, phase1_len=2, phase3_len=9, eval_episodes=40),
         reference=1 / 3, reference_label="optimal Markovian policy (1/3)", agent=_AGENT),
     PixelExperimentSpec(
         name="key-to-door",
@@ -196,8 +197,8 @@ PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
         env=KEY_TO_DOOR, arms=(LSTM, GPT),
         quick=PixelBudget(phase2_lens=(5,), seeds=(0,), num_episodes=24, eval_every=8,
                           phase1_len=8, phase3_len=3, eval_episodes=8),
-        full=PixelBudget(phase2_lens=(5, 10, 20), seeds=(0, 1, 2), num_episodes=120,
-                         eval_every=20, phase1_len=8, phase3_len=3),
+        full=PixelBudget(phase2_lens=(5, 10), seeds=(0, 1, 2), num_episodes=3000,
+                         eval_every=250, phase1_len=8, phase3_len=3, eval_episodes=40),
         reference=0.0, reference_label="greedy for immediate reward (0)", agent=_AGENT),
 )}
 
