@@ -4,12 +4,15 @@ Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
   * ms per gradient update (LSTM and GPT, 1 layer), for each precision / thread setting asked;
   * environment steps per second when acting (64 episodes played together, epsilon-greedy);
   * wall time to the first evaluation with return 1.0 at T = 21 (3 seeds), fp32 and bf16,
-    which also shows whether bf16 autocast changes what is learned.
+    which also shows whether bf16 autocast changes what is learned;
+  * with ``--only profile``: where the time of an update goes (torch profiler): the number of
+    aten calls, the recurrence kernels of the LSTM, the attention kernel, and the top ops.
 
     .venv/bin/python benchmarks/bench_agents.py                      # everything
     .venv/bin/python benchmarks/bench_agents.py --only update --threads 1 2 --bf16 0 1
     .venv/bin/python benchmarks/bench_agents.py --attention math     # unfused attention
     .venv/bin/python benchmarks/bench_agents.py --lstm-path autocast  # autocast's own LSTM
+    .venv/bin/python benchmarks/bench_agents.py --only profile --threads 2 --bf16 1
 """
 
 from __future__ import annotations
@@ -73,6 +76,36 @@ def ms_per_update(T: int, encoder: str, bf16: bool, n: int = 40, repeats: int = 
     return best
 
 
+def profile_update(T: int, encoder: str, bf16: bool, n: int = 20, top: int = 8) -> str:
+    """A summary of ``n`` profiled updates: ms per update, aten calls per update, the ms per
+    update of the LSTM recurrence (oneDNN ``mkldnn_rnn_layer`` forward and backward) and of the
+    fused attention, and the ``top`` ops by self time."""
+    from torch.profiler import ProfilerActivity, profile
+
+    agent, replay = make_agent(T, encoder, bf16)
+    rng = np.random.default_rng(0)
+    batches = [replay.sample(64, rng) for _ in range(n + 5)]
+    for b in batches[:5]:
+        agent.update(b)
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        t0 = time.perf_counter()
+        for b in batches[5:]:
+            agent.update(b)
+        ms = (time.perf_counter() - t0) / n * 1000
+    events = prof.key_averages()
+
+    def self_ms(prefix: str) -> float:
+        return sum(e.self_cpu_time_total for e in events if e.key.startswith(prefix)) / n / 1e3
+
+    calls = sum(e.count for e in events) / n
+    ranked = sorted(events, key=lambda e: -e.self_cpu_time_total)[:top]
+    tops = ", ".join(f"{e.key.removeprefix('aten::')} {e.self_cpu_time_total / n / 1e3:.1f}"
+                     for e in ranked)
+    return (f"{ms:.1f} ms/update (profiled), {calls:.0f} aten calls; LSTM kernels "
+            f"{self_ms('aten::mkldnn_rnn_layer'):.1f} ms, attention "
+            f"{self_ms('aten::_scaled_dot_product'):.1f} ms; top self ms: {tops}")
+
+
 def acting_steps_per_s(T: int, encoder: str) -> float:
     agent, _ = make_agent(T, encoder, False)
     envs = PassiveTMazeVectorEnv(64, T)
@@ -99,7 +132,7 @@ def time_to_perfect(T: int, encoder: str, seed: int, bf16: bool) -> tuple[float,
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--only", choices=["update", "act", "perfect"], action="append")
+    p.add_argument("--only", choices=["update", "act", "perfect", "profile"], action="append")
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--bf16", type=int, nargs="+", default=[0, 1])
     p.add_argument("--encoders", nargs="+", default=["lstm", "gpt"])
@@ -126,6 +159,15 @@ def main() -> None:
                         ms = ms_per_update(T, enc, bool(bf16))
                         print(f"update  T={T:<3} {enc:<4} threads={threads} "
                               f"{'bf16' if bf16 else 'fp32'}: {ms:7.1f} ms", flush=True)
+    if "profile" in parts:
+        for threads in args.threads:
+            torch.set_num_threads(threads)
+            for bf16 in args.bf16:
+                for T in (21, 51):
+                    for enc in args.encoders:
+                        print(f"profile T={T:<3} {enc:<4} threads={threads} "
+                              f"{'bf16' if bf16 else 'fp32'}: "
+                              f"{profile_update(T, enc, bool(bf16))}", flush=True)
     torch.set_num_threads(1)
     if "act" in parts:
         for T in (21, 51):
