@@ -3,6 +3,8 @@ Key-to-Door, their specs, a short real run through ``reproduce``, references and
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import matplotlib
 import numpy as np
@@ -77,7 +79,7 @@ def test_pixel_budget_lengths_and_errors():
             PixelBudget(**kwargs).validate()
 
 
-@pytest.mark.parametrize("name", ["visual-match", "key-to-door"])
+@pytest.mark.parametrize("name", ["visual-match", "key-to-door", "visual-match-temperature"])
 def test_specs_are_reproduce_experiments_with_sac_discrete(name):
     spec = get_experiment(name)
     assert EXPERIMENTS[name] is spec is get_pixel_experiment(name)
@@ -98,6 +100,24 @@ def test_specs_are_reproduce_experiments_with_sac_discrete(name):
         assert r.config().validate() == r.T
     with pytest.raises(ValueError, match="experiment must be one of"):
         get_pixel_experiment("visual-matc")
+
+
+def test_temperature_ablation_differs_from_visual_match_only_in_alpha_and_its_run_ids():
+    """The ablation's runs are Visual Match runs at the paper's temperature 0.1 (Table 4): the
+    same config but ``alpha``, and ids of their own, so that both sweeps share ``runs/`` and
+    ``reproduce`` accepts them in one call."""
+    vm, ablation = get_experiment("visual-match"), get_experiment("visual-match-temperature")
+    by_key = {(r.arm, r.phase2_len, r.seed): r for r in vm.runs("full")}
+    for r in ablation.runs("full"):
+        twin = by_key[r.arm, r.phase2_len, r.seed]
+        a, b = dataclasses.asdict(r.config()), dataclasses.asdict(twin.config())
+        assert a["agent"].pop("alpha") == 0.1 and b["agent"].pop("alpha") == 0.01
+        assert a == b
+        assert r.run_id == twin.run_id.replace("vm-", "vm-alpha0.1-", 1)
+    for budget in ("quick", "full"):  # runs/<budget>/<run-id>: unique within a budget
+        ids = [r.run_id for name in ("visual-match", "visual-match-temperature")
+               for r in get_experiment(name).runs(budget)]
+        assert len(ids) == len(set(ids))
 
 
 def test_agent_is_the_papers_cnn_with_a_shared_encoder_and_frozen_critic():

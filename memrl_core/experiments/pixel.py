@@ -7,6 +7,8 @@ The paper's pixel experiments (Ni et al. 2023, Sec. 5.1 and 5.2; tasks of Hung e
   figure: GPT slightly ahead in success, far ahead in return);
 * ``key-to-door``: Key-to-Door, success rate against the phase-2 length (the credit-assignment
   length), LSTM against GPT (the paper's Fig. 4, right: no advantage for the Transformer).
+* ``visual-match-temperature``: our ablation, ``visual-match`` at phase-2 length 5 with the
+  paper's entropy temperature 0.1 instead of our 0.01 (see Scale).
 
 Both use SAC-Discrete (:mod:`memrl_core.agents.sac_discrete`: the shared encoder with the
 critic frozen in the actor loss, ``L_sha-ours`` of App. C) on the CNN embedder of Tables 2 and 3
@@ -27,11 +29,10 @@ Scale. The paper runs phase-2 lengths up to 1000 (Visual Match) and 500 (Key-to-
 for up to 10M steps. The ``full`` budgets here are bent to about 2.5 CPU-hours for both
 experiments together: phase-2 lengths 5 and 10, short first and last phases, 3000 episodes per
 run, 3 seeds, bfloat16 autocast in the updates, 32 sequences per batch and a learning rate of
-1e-3 (paper: 64 and 3e-4), and an entropy temperature of 0.01. In pilots on Visual Match
-(phase-2 length 5, GPT, 3000 episodes, 3 seeds) the paper's temperature 0.1 left the greedy
-success at the Markovian 1/3 in every seed (GPT reached 1.0 only after about 5500 episodes, in
-a 10 000-episode run), while 0.01 reached 0.70 to 0.93. The update ratio stays the paper's 0.25
-gradient steps per environment step.
+1e-3 (paper: 64 and 3e-4), and an entropy temperature of 0.01. The ablation
+``visual-match-temperature`` re-runs phase-2 length 5 at the paper's 0.1 (``results/`` and the
+pixel chapter): within 3000 episodes both encoders end lower there. The update ratio stays the
+paper's 0.25 gradient steps per environment step.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from memrl_core.agents.sac_discrete import SACDiscrete
+from memrl_core.agents.sac_discrete import SACDiscrete, SACDiscreteConfig
 from memrl_core.envs.key_to_door import KeyToDoor
 from memrl_core.envs.scripted import (
     evaluate,
@@ -65,6 +66,7 @@ KEY_TO_DOOR = "memrl/KeyToDoor-CHW-v0"
 PIXEL_TASK_KEYS = {VISUAL_MATCH: "vm", KEY_TO_DOOR: "ktd"}
 PIXEL_TASK_NAMES = {VISUAL_MATCH: "Passive Visual Match", KEY_TO_DOOR: "Key-to-Door"}
 PIXEL_TASK_CLASSES = {VISUAL_MATCH: PassiveVisualMatch, KEY_TO_DOOR: KeyToDoor}
+ALPHA = 0.01  # the entropy temperature of the pixel experiments (paper's Table 4: 0.1)
 
 
 @dataclass(frozen=True)
@@ -116,8 +118,11 @@ class PixelRunSpec(RunSpec):
 
     @property
     def run_id(self) -> str:
-        """``<task>-p<phase2_len>-<arm>-s<seed>``, e.g. ``vm-p15-gpt-1l1h-s2``."""
-        return f"{PIXEL_TASK_KEYS[self.env]}-p{self.phase2_len}-{self.arm.key}-s{self.seed}"
+        """``<task>-p<phase2_len>-<arm>-s<seed>``, e.g. ``vm-p15-gpt-1l1h-s2``; a run at another
+        temperature than :data:`ALPHA` carries it, e.g. ``vm-alpha0.1-p5-gpt-1l1h-s0``."""
+        alpha = dict(self.agent).get("alpha", SACDiscreteConfig.alpha)
+        task = PIXEL_TASK_KEYS[self.env] + ("" if alpha == ALPHA else f"-alpha{alpha:g}")
+        return f"{task}-p{self.phase2_len}-{self.arm.key}-s{self.seed}"
 
     def env_kwargs(self) -> dict[str, int]:
         b = self.budget
@@ -179,18 +184,26 @@ class PixelExperimentSpec(ExperimentSpec):
 
 LSTM = Arm("lstm")
 GPT = Arm("gpt", 1, 1)
-_AGENT = (("bf16", True), ("batch_size", 32), ("lr", 1e-3), ("alpha", 0.01))
+_AGENT = (("bf16", True), ("batch_size", 32), ("lr", 1e-3), ("alpha", ALPHA))
+_VM_QUICK = PixelBudget(phase2_lens=(5,), seeds=(0,), num_episodes=24, eval_every=8,
+                        phase1_len=2, phase3_len=9, eval_episodes=8)
 
 PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
     PixelExperimentSpec(
         name="visual-match",
         title="Memory with pixels: Passive Visual Match (paper's Sec. 5.1, pixel-task figure)",
-        env=VISUAL_MATCH, arms=(LSTM, GPT),
-        quick=PixelBudget(phase2_lens=(5,), seeds=(0,), num_episodes=24, eval_every=8,
-                          phase1_len=2, phase3_len=9, eval_episodes=8),
+        env=VISUAL_MATCH, arms=(LSTM, GPT), quick=_VM_QUICK,
         full=PixelBudget(phase2_lens=(5, 10), seeds=(0, 1, 2), num_episodes=3000,
                          eval_every=250, phase1_len=2, phase3_len=9, eval_episodes=40),
         reference=1 / 3, reference_label="optimal Markovian policy (1/3)", agent=_AGENT),
+    PixelExperimentSpec(
+        name="visual-match-temperature",
+        title="Passive Visual Match at the paper's temperature 0.1 (our ablation of 0.01)",
+        env=VISUAL_MATCH, arms=(LSTM, GPT), quick=_VM_QUICK,
+        full=PixelBudget(phase2_lens=(5,), seeds=(0, 1, 2), num_episodes=3000,
+                         eval_every=250, phase1_len=2, phase3_len=9, eval_episodes=40),
+        reference=1 / 3, reference_label="optimal Markovian policy (1/3)",
+        agent=(*_AGENT[:-1], ("alpha", 0.1))),
     PixelExperimentSpec(
         name="key-to-door",
         title="Credit assignment with pixels: Key-to-Door (paper's Fig. 4 right)",
