@@ -18,6 +18,7 @@ Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import shutil
 import tempfile
@@ -150,24 +151,15 @@ def main() -> None:
     if args.lstm_path == "autocast":
         LSTMEncoder.forward = autocast_lstm_forward
     print(f"torch {torch.__version__}, attention {args.attention}, LSTM path {args.lstm_path}")
-    if "update" in parts:
-        for threads in args.threads:
+    measures = {"update": lambda T, enc, bf16: f"{ms_per_update(T, enc, bf16):7.1f} ms",
+                "profile": profile_update}
+    for part in (part for part in measures if part in parts):
+        for threads, bf16, T, enc in itertools.product(args.threads, args.bf16, (21, 51),
+                                                       args.encoders):
             torch.set_num_threads(threads)
-            for bf16 in args.bf16:
-                for T in (21, 51):
-                    for enc in args.encoders:
-                        ms = ms_per_update(T, enc, bool(bf16))
-                        print(f"update  T={T:<3} {enc:<4} threads={threads} "
-                              f"{'bf16' if bf16 else 'fp32'}: {ms:7.1f} ms", flush=True)
-    if "profile" in parts:
-        for threads in args.threads:
-            torch.set_num_threads(threads)
-            for bf16 in args.bf16:
-                for T in (21, 51):
-                    for enc in args.encoders:
-                        print(f"profile T={T:<3} {enc:<4} threads={threads} "
-                              f"{'bf16' if bf16 else 'fp32'}: "
-                              f"{profile_update(T, enc, bool(bf16))}", flush=True)
+            print(f"{part:<7} T={T:<3} {enc:<4} threads={threads} "
+                  f"{'bf16' if bf16 else 'fp32'}: {measures[part](T, enc, bool(bf16))}",
+                  flush=True)
     torch.set_num_threads(1)
     if "act" in parts:
         for T in (21, 51):

@@ -184,7 +184,13 @@ class PixelExperimentSpec(ExperimentSpec):
 
 LSTM = Arm("lstm")
 GPT = Arm("gpt", 1, 1)
-_AGENT = (("bf16", True), ("batch_size", 32), ("lr", 1e-3), ("alpha", ALPHA))
+
+
+def _agent(alpha: float = ALPHA) -> tuple[tuple[str, Any], ...]:
+    """The SAC-Discrete settings of the pixel runs (see Scale), at temperature ``alpha``."""
+    return (("bf16", True), ("batch_size", 32), ("lr", 1e-3), ("alpha", alpha))
+
+
 _VM_QUICK = PixelBudget(phase2_lens=(5,), seeds=(0,), num_episodes=24, eval_every=8,
                         phase1_len=2, phase3_len=9, eval_episodes=8)
 
@@ -195,7 +201,7 @@ PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
         env=VISUAL_MATCH, arms=(LSTM, GPT), quick=_VM_QUICK,
         full=PixelBudget(phase2_lens=(5, 10), seeds=(0, 1, 2), num_episodes=3000,
                          eval_every=250, phase1_len=2, phase3_len=9, eval_episodes=40),
-        reference=1 / 3, reference_label="optimal Markovian policy (1/3)", agent=_AGENT),
+        reference=1 / 3, reference_label="optimal Markovian policy (1/3)", agent=_agent()),
     PixelExperimentSpec(
         name="visual-match-temperature",
         title="Passive Visual Match at the paper's temperature 0.1 (our ablation of 0.01)",
@@ -203,7 +209,7 @@ PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
         full=PixelBudget(phase2_lens=(5,), seeds=(0, 1, 2), num_episodes=3000,
                          eval_every=250, phase1_len=2, phase3_len=9, eval_episodes=40),
         reference=1 / 3, reference_label="optimal Markovian policy (1/3)",
-        agent=(*_AGENT[:-1], ("alpha", 0.1))),
+        agent=_agent(alpha=0.1)),
     PixelExperimentSpec(
         name="key-to-door",
         title="Credit assignment with pixels: Key-to-Door (paper's Fig. 4 right)",
@@ -212,7 +218,7 @@ PIXEL_EXPERIMENTS: dict[str, PixelExperimentSpec] = {s.name: s for s in (
                           phase1_len=8, phase3_len=3, eval_episodes=8),
         full=PixelBudget(phase2_lens=(5, 10), seeds=(0, 1, 2), num_episodes=3000,
                          eval_every=250, phase1_len=8, phase3_len=3, eval_episodes=40),
-        reference=0.0, reference_label="greedy for immediate reward (0)", agent=_AGENT),
+        reference=0.0, reference_label="greedy for immediate reward (0)", agent=_agent()),
 )}
 
 
