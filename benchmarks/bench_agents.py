@@ -6,32 +6,42 @@ Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
   * wall time to the first evaluation with return 1.0 at T = 21 (3 seeds), fp32 and bf16,
     which also shows whether bf16 autocast changes what is learned;
   * with ``--only profile``: where the time of an update goes (torch profiler): the number of
-    aten calls, the recurrence kernels of the LSTM, the attention kernel, and the top ops.
+    aten calls, the recurrence kernels of the LSTM, the attention kernel, and the top ops;
+  * with ``--only floor``: ms per update of the same network and loss stripped to its kernels
+    (``MinimalQNetwork``), a bound on what any rewrite of the agent's Python could reach with
+    PyTorch's CPU kernels.
 
     .venv/bin/python benchmarks/bench_agents.py                      # everything
     .venv/bin/python benchmarks/bench_agents.py --only update --threads 1 2 --bf16 0 1
     .venv/bin/python benchmarks/bench_agents.py --attention math     # unfused attention
     .venv/bin/python benchmarks/bench_agents.py --lstm-path autocast  # autocast's own LSTM
     .venv/bin/python benchmarks/bench_agents.py --only profile --threads 2 --bf16 1
+    .venv/bin/python benchmarks/bench_agents.py --only floor --only update --threads 2 --bf16 1
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import itertools
 import math
 import shutil
 import tempfile
 import time
+from collections.abc import Callable
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+from torch import nn
+from torch.func import functional_call
 
 from memrl_core.agents import DDQN, DDQNConfig
+from memrl_core.agents.common import autocast, mlp, optimise, soft_update
 from memrl_core.envs import PassiveTMazeVectorEnv
 from memrl_core.models import ModelConfig
 from memrl_core.models import gpt as gpt_module
+from memrl_core.models.gpt import GPTEncoder
 from memrl_core.models.lstm import LSTMEncoder
 from memrl_core.replay import EpisodicReplay
 from memrl_core.train import TrainConfig, play, train
@@ -63,35 +73,39 @@ def make_agent(T: int, encoder: str, bf16: bool) -> tuple[DDQN, EpisodicReplay]:
     return agent, replay
 
 
-def ms_per_update(T: int, encoder: str, bf16: bool, n: int = 40, repeats: int = 3) -> float:
+def agent_update(T: int, encoder: str, bf16: bool) -> Callable[[], object]:
+    """One DDQN update of the agent on a fresh batch of 64 episodes, per call."""
     agent, replay = make_agent(T, encoder, bf16)
     rng = np.random.default_rng(0)
+    return lambda: agent.update(replay.sample(64, rng))
+
+
+def best_ms(update: Callable[[], object], n: int = 40, repeats: int = 3) -> float:
+    """ms per call of ``update``: the best of ``repeats`` means over ``n`` calls (the machine is
+    shared), after 5 warm-up calls."""
     for _ in range(5):
-        agent.update(replay.sample(64, rng))
+        update()
     best = math.inf
-    for _ in range(repeats):  # best of a few: the machine is shared
+    for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(n):
-            agent.update(replay.sample(64, rng))
+            update()
         best = min(best, (time.perf_counter() - t0) / n * 1000)
     return best
 
 
-def profile_update(T: int, encoder: str, bf16: bool, n: int = 20, top: int = 8) -> str:
-    """A summary of ``n`` profiled updates: ms per update, aten calls per update, the ms per
-    update of the LSTM recurrence (oneDNN ``mkldnn_rnn_layer`` forward and backward) and of the
+def profile_summary(update: Callable[[], object], n: int = 20, top: int = 8) -> str:
+    """A summary of ``n`` profiled calls of ``update``: ms per call, aten calls per call, the ms
+    per call of the LSTM recurrence (oneDNN ``mkldnn_rnn_layer`` forward and backward) and of the
     fused attention, and the ``top`` ops by self time."""
     from torch.profiler import ProfilerActivity, profile
 
-    agent, replay = make_agent(T, encoder, bf16)
-    rng = np.random.default_rng(0)
-    batches = [replay.sample(64, rng) for _ in range(n + 5)]
-    for b in batches[:5]:
-        agent.update(b)
+    for _ in range(5):
+        update()
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         t0 = time.perf_counter()
-        for b in batches[5:]:
-            agent.update(b)
+        for _ in range(n):
+            update()
         ms = (time.perf_counter() - t0) / n * 1000
     events = prof.key_averages()
 
@@ -105,6 +119,66 @@ def profile_update(T: int, encoder: str, bf16: bool, n: int = 20, top: int = 8) 
     return (f"{ms:.1f} ms/update (profiled), {calls:.0f} aten calls; LSTM kernels "
             f"{self_ms('aten::mkldnn_rnn_layer'):.1f} ms, attention "
             f"{self_ms('aten::_scaled_dot_product'):.1f} ms; top self ms: {tops}")
+
+
+class MinimalQNetwork(nn.Module):
+    """The agent's Q network with everything but its kernels removed: one ``Linear+ReLU`` embedding
+    of ``[o_t, one_hot(a_{t-1})]`` (the agent embeds the two apart and concatenates), then the
+    sequence model, then the Q MLP. The LSTM runs time-major (``[L, B, F]``), so its output is
+    contiguous and the MLP runs as plain matrix products; it takes bfloat16 weights as
+    ``LSTMEncoder`` does. GPT is the package's ``GPTEncoder`` (batch-first, as the agent's)."""
+
+    def __init__(self, encoder: str, in_dim: int, num_actions: int, max_len: int) -> None:
+        super().__init__()
+        width = 48 if encoder == "lstm" else 128  # the agent's embedding widths (32+16, 64+64)
+        self.embed = nn.Sequential(nn.Linear(in_dim, width), nn.ReLU())
+        self.seq = (nn.LSTM(width, 128) if encoder == "lstm"
+                    else GPTEncoder(width, 128, 1, 1, 0.1, max_len))
+        self.q = mlp(128, (256, 256), num_actions)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        e = self.embed(x)
+        if isinstance(self.seq, nn.LSTM):
+            with torch.autocast(x.device.type, enabled=False):
+                weights = {n: p.to(torch.bfloat16) for n, p in self.seq.named_parameters()}
+                z, _ = functional_call(self.seq, weights, (e.to(torch.bfloat16),))
+        else:
+            z = self.seq(e)
+        return self.q(z)
+
+
+def minimal_update(T: int, encoder: str, bf16: bool) -> Callable[[], None]:
+    """One DDQN update (the agent's loss, clipping, fused Adam and Polyak step) of
+    :class:`MinimalQNetwork` on a batch of 64 Passive T-Maze episodes, per call."""
+    agent, replay = make_agent(T, encoder, bf16)
+    batch = replay.sample(64, np.random.default_rng(0))
+    time_dim = 0 if encoder == "lstm" else 1  # inputs [L, B, ..] (LSTM) or [B, L, ..] (GPT)
+
+    def layout(t: torch.Tensor) -> torch.Tensor:
+        return t.transpose(0, 1).contiguous() if time_dim == 0 else t
+
+    x = layout(torch.cat([batch.obs, agent.prev_actions(batch)], -1))
+    rewards, terminated = layout(batch.rewards), layout(batch.terminated)
+    actions = layout(batch.actions.long()).unsqueeze(-1)
+    torch.manual_seed(0)
+    online = MinimalQNetwork(encoder, x.shape[-1], agent.num_actions, T + 1)
+    target = copy.deepcopy(online).requires_grad_(False).eval()
+    params, target_params = list(online.parameters()), list(target.parameters())
+    optimiser = torch.optim.Adam(params, lr=3e-4, fused=True)
+
+    def update() -> None:
+        with autocast(bf16, torch.device("cpu")):
+            q = online(x).float()
+            with torch.no_grad():
+                q_bar = target(x).float()
+        a_star = q.narrow(time_dim, 1, T).detach().argmax(-1, keepdim=True)
+        y = rewards + 0.99 * (1.0 - terminated) * q_bar.narrow(time_dim, 1, T).gather(
+            -1, a_star).squeeze(-1)
+        q_sa = q.narrow(time_dim, 0, T).gather(-1, actions).squeeze(-1)
+        optimise(((q_sa - y) ** 2).mean(), optimiser, params, 1.0, "floor")
+        soft_update(target_params, params, 0.005)
+
+    return update
 
 
 def acting_steps_per_s(T: int, encoder: str) -> float:
@@ -133,7 +207,8 @@ def time_to_perfect(T: int, encoder: str, seed: int, bf16: bool) -> tuple[float,
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--only", choices=["update", "act", "perfect", "profile"], action="append")
+    p.add_argument("--only", choices=["update", "act", "perfect", "profile", "floor"],
+                   action="append")
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--bf16", type=int, nargs="+", default=[0, 1])
     p.add_argument("--encoders", nargs="+", default=["lstm", "gpt"])
@@ -151,8 +226,12 @@ def main() -> None:
     if args.lstm_path == "autocast":
         LSTMEncoder.forward = autocast_lstm_forward
     print(f"torch {torch.__version__}, attention {args.attention}, LSTM path {args.lstm_path}")
-    measures = {"update": lambda T, enc, bf16: f"{ms_per_update(T, enc, bf16):7.1f} ms",
-                "profile": profile_update}
+    measures = {
+        "update": lambda T, enc, bf16: f"{best_ms(agent_update(T, enc, bf16)):7.1f} ms",
+        "floor": lambda T, enc, bf16: f"{best_ms(minimal_update(T, enc, bf16)):7.1f} ms "
+                                      "(minimal network, same loss and optimiser)",
+        "profile": lambda T, enc, bf16: profile_summary(agent_update(T, enc, bf16)),
+    }
     for part in (part for part in measures if part in parts):
         for threads, bf16, T, enc in itertools.product(args.threads, args.bf16, (21, 51),
                                                        args.encoders):
