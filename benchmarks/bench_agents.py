@@ -5,8 +5,9 @@ Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
   * environment steps per second when acting (64 episodes played together, epsilon-greedy);
   * wall time to the first evaluation with return 1.0 at T = 21 (3 seeds), fp32 and bf16,
     which also shows whether bf16 autocast changes what is learned;
-  * with ``--only profile``: where the time of an update goes (torch profiler): the number of
-    aten calls, the recurrence kernels of the LSTM, the attention kernel, and the top ops;
+  * with ``--only profile``: where the time of an update goes (torch profiler), for the agent
+    and for the minimal network below: the number of aten calls, the recurrence kernels of the
+    LSTM, the matrix products, the attention kernel, and the top ops;
   * with ``--only floor``: ms per update of the same network and loss stripped to its kernels
     (``MinimalQNetwork``), a bound on what any rewrite of the agent's Python could reach with
     PyTorch's CPU kernels.
@@ -97,7 +98,8 @@ def best_ms(update: Callable[[], object], n: int = 40, repeats: int = 3) -> floa
 def profile_summary(update: Callable[[], object], n: int = 20, top: int = 8) -> str:
     """A summary of ``n`` profiled calls of ``update``: ms per call, aten calls per call, the ms
     per call of the LSTM recurrence (oneDNN ``mkldnn_rnn_layer`` forward and backward) and of the
-    fused attention, and the ``top`` ops by self time."""
+    fused attention, of the matrix products (``mm``, ``addmm``, ``bmm``), and the ``top`` ops by
+    self time."""
     from torch.profiler import ProfilerActivity, profile
 
     for _ in range(5):
@@ -116,17 +118,19 @@ def profile_summary(update: Callable[[], object], n: int = 20, top: int = 8) -> 
     ranked = sorted(events, key=lambda e: -e.self_cpu_time_total)[:top]
     tops = ", ".join(f"{e.key.removeprefix('aten::')} {e.self_cpu_time_total / n / 1e3:.1f}"
                      for e in ranked)
+    matmuls = sum(self_ms(f"aten::{op}") for op in ("mm", "addmm", "bmm"))
     return (f"{ms:.1f} ms/update (profiled), {calls:.0f} aten calls; LSTM kernels "
-            f"{self_ms('aten::mkldnn_rnn_layer'):.1f} ms, attention "
-            f"{self_ms('aten::_scaled_dot_product'):.1f} ms; top self ms: {tops}")
+            f"{self_ms('aten::mkldnn_rnn_layer'):.1f} ms, matrix products {matmuls:.1f} ms, "
+            f"attention {self_ms('aten::_scaled_dot_product'):.1f} ms; top self ms: {tops}")
 
 
 class MinimalQNetwork(nn.Module):
     """The agent's Q network with everything but its kernels removed: one ``Linear+ReLU`` embedding
     of ``[o_t, one_hot(a_{t-1})]`` (the agent embeds the two apart and concatenates), then the
     sequence model, then the Q MLP. The LSTM runs time-major (``[L, B, F]``), so its output is
-    contiguous and the MLP runs as plain matrix products; it takes bfloat16 weights as
-    ``LSTMEncoder`` does. GPT is the package's ``GPTEncoder`` (batch-first, as the agent's)."""
+    contiguous and the MLP runs as plain matrix products; under bfloat16 autocast it takes
+    bfloat16 weights as ``LSTMEncoder`` does. GPT is the package's ``GPTEncoder``, batch-first
+    as in the agent."""
 
     def __init__(self, encoder: str, in_dim: int, num_actions: int, max_len: int) -> None:
         super().__init__()
@@ -138,10 +142,12 @@ class MinimalQNetwork(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         e = self.embed(x)
-        if isinstance(self.seq, nn.LSTM):
+        if isinstance(self.seq, nn.LSTM) and torch.is_autocast_enabled(x.device.type):
             with torch.autocast(x.device.type, enabled=False):
                 weights = {n: p.to(torch.bfloat16) for n, p in self.seq.named_parameters()}
                 z, _ = functional_call(self.seq, weights, (e.to(torch.bfloat16),))
+        elif isinstance(self.seq, nn.LSTM):
+            z, _ = self.seq(e)
         else:
             z = self.seq(e)
         return self.q(z)
@@ -230,7 +236,9 @@ def main() -> None:
         "update": lambda T, enc, bf16: f"{best_ms(agent_update(T, enc, bf16)):7.1f} ms",
         "floor": lambda T, enc, bf16: f"{best_ms(minimal_update(T, enc, bf16)):7.1f} ms "
                                       "(minimal network, same loss and optimiser)",
-        "profile": lambda T, enc, bf16: profile_summary(agent_update(T, enc, bf16)),
+        "profile": lambda T, enc, bf16: (
+            f"{profile_summary(agent_update(T, enc, bf16))}\n    minimal network: "
+            f"{profile_summary(minimal_update(T, enc, bf16))}"),
     }
     for part in (part for part in measures if part in parts):
         for threads, bf16, T, enc in itertools.product(args.threads, args.bf16, (21, 51),
