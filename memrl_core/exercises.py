@@ -1,0 +1,139 @@
+"""Exercises for a course lab, whose answers the notebook checks.
+
+Each exercise asks for one length of a task from the paper (Ni et al. 2023, Defs. 1-4) or one
+fact of the TD(0) remark of its Sec. 2.2, for a horizon the student (or the instructor) picks.
+Nothing is stored: :func:`check` computes the right answer with :mod:`memrl_core.lengths` each
+time, so every horizon in the allowed range has its answer.
+
+In a notebook::
+
+    from memrl_core.exercises import check
+    answer = None  # your answer: an integer
+    check("passive-reward-memory", answer, T=7)
+
+``check`` prints the question and a hint while ``answer`` is ``None``, then says whether the
+answer is right (without giving it away when it is not); it returns ``None``, ``True`` or
+``False``. :func:`solution` returns the answer (for the instructor).
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from memrl_core.lengths import analyze, delayed_choice_mdp, td0_backup_gaps
+from memrl_core.lengths.tasks import active_tmaze, memory_length, passive_tmaze, umbrella_length
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """A question with integer parameters (``ranges``: name -> inclusive ``(low, high)``), the
+    function that computes its answer from them, and a hint."""
+
+    question: str  # str.format template over the parameters
+    ranges: dict[str, tuple[int, int]]
+    solve: Callable[..., int]
+    hint: str
+
+
+def _first_right_backup(n: int) -> int:
+    """The first ``k`` after which the greedy action at the start of ``delayed_choice_mdp(n)`` is
+    the good one (action 1), from exact TD(0) backups."""
+    gaps = td0_backup_gaps(delayed_choice_mdp(n), n + 5)[:, 1]
+    return int(np.argmax(gaps > 0)) + 1
+
+
+EXERCISES: dict[str, Exercise] = {
+    "passive-reward-memory": Exercise(
+        question="What is the reward memory length r^M (Def. 1) of the Passive T-Maze with "
+                 "horizon T = {T}?",
+        ranges={"T": (4, 40)},
+        solve=lambda T: analyze(passive_tmaze(T), method="scalable").reward_memory,
+        hint="Which observation shows where the goal is, and at which step is the reward for "
+             "reaching it paid? The suffix must reach back to that observation.",
+    ),
+    "active-policy-memory": Exercise(
+        question="What is the policy memory length l_mem(pi*) (Def. 4) of the optimal policy "
+                 "with the shortest memory in the Active T-Maze with horizon T = {T}?",
+        ranges={"T": (5, 40)},
+        solve=lambda T: analyze(active_tmaze(T), method="scalable").policy_memory,
+        hint="At which step does an optimal agent first see the goal, and at which step must it "
+             "act on what it saw? Count the observations in between, both included.",
+    ),
+    "memory-chain-transition-memory": Exercise(
+        question="bsuite's Memory Length task with T = {T} (memrl_core.lengths.tasks."
+                 "memory_length): what is its transition memory length tr^M (Def. 2)?",
+        ranges={"T": (2, 20)},
+        solve=lambda T: analyze(memory_length(T), method="scalable").transition_memory,
+        hint="Does the next observation depend on the history, or on the actions, at all? "
+             "A length counts the observations the prediction needs.",
+    ),
+    "active-credit-assignment": Exercise(
+        question="What is the credit-assignment length c^M (Def. 3) of the Active T-Maze with "
+                 "horizon T = {T}?",
+        ranges={"T": (4, 30)},
+        solve=lambda T: analyze(active_tmaze(T), method="scalable").credit_assignment,
+        hint="The first optimal action (stepping left to the oracle) earns nothing at once. "
+             "From which n on do the n-step reward sums G_n prefer it?",
+    ),
+    "umbrella-credit-assignment": Exercise(
+        question="bsuite's Umbrella Length task with T = {T} (memrl_core.lengths.tasks."
+                 "umbrella_length): what is its credit-assignment length c^M (Def. 3)?",
+        ranges={"T": (2, 20)},
+        solve=lambda T: analyze(umbrella_length(T), method="scalable").credit_assignment,
+        hint="The random rewards on the way have mean zero whatever the agent does. When does "
+             "the first action's choice show in the expected rewards?",
+    ),
+    "delayed-choice-backups": Exercise(
+        question="In delayed_choice_mdp(n = {n}), starting from Q = 0, after how many exact "
+                 "TD(0) backups is the greedy action at the start first the good one?",
+        ranges={"n": (1, 19)},
+        solve=_first_right_backup,
+        hint="Each backup carries reward information one step further back. How many steps "
+             "separate the choice from its reward?",
+    ),
+}
+
+
+def _exercise(name: str, params: dict[str, int]) -> Exercise:
+    if name not in EXERCISES:
+        raise ValueError(f"name must be one of {sorted(EXERCISES)}, got {name!r}")
+    ex = EXERCISES[name]
+    if set(params) != set(ex.ranges):
+        raise ValueError(f"exercise {name!r} takes the parameters {sorted(ex.ranges)}, got "
+                         f"{sorted(params)}")
+    for key, (low, high) in ex.ranges.items():
+        value = params[key]
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) \
+                or not low <= value <= high:
+            raise ValueError(f"{key} must be an integer in [{low}, {high}] for exercise "
+                             f"{name!r}, got {value!r}")
+    return ex
+
+
+def solution(name: str, **params: int) -> int:
+    """The answer to exercise ``name`` for these parameters, computed now."""
+    return int(_exercise(name, params).solve(**params))
+
+
+def check(name: str, answer: int | None, **params: int) -> bool | None:
+    """Print whether ``answer`` is right; ``None`` means not answered yet (prints the question
+    and a hint). Returns ``None``, ``True`` or ``False``."""
+    ex = _exercise(name, params)
+    if answer is not None and (isinstance(answer, bool) or not isinstance(
+            answer, numbers.Integral)):
+        raise TypeError(f"answer must be an integer or None, got {answer!r}")
+    tag = f"[{name}, " + ", ".join(f"{k} = {v}" for k, v in params.items()) + "]"
+    question = ex.question.format(**params)
+    if answer is None:
+        print(f"{tag} not answered yet: set `answer` to an integer and run the cell again.\n"
+              f"Question: {question}\nHint: {ex.hint}")
+        return None
+    if int(answer) == solution(name, **params):
+        print(f"{tag} {answer} is right.")
+        return True
+    print(f"{tag} {answer} is not right; try again.\nHint: {ex.hint}")
+    return False

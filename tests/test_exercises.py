@@ -1,0 +1,63 @@
+"""The lab exercises: their answers against the paper's values and hand derivations, and what
+``check`` says and refuses."""
+
+import numpy as np
+import pytest
+
+from memrl_core.exercises import EXERCISES, check, solution
+
+# name -> (parameters, the answer derived by hand)
+DERIVED = {
+    # Example 1 and Table 1: the last reward pays for the goal only o_1 showed
+    "passive-reward-memory": [({"T": 5}, 5), ({"T": 12}, 12)],
+    # the goal is first seen at o_2 and acted on at step T: the suffix o_2 .. o_T, T - 1 long
+    "active-policy-memory": [({"T": 6}, 5), ({"T": 11}, 10)],
+    # observations are fixed at the start and revealed on a timetable: no history needed
+    "memory-chain-transition-memory": [({"T": 3}, 0), ({"T": 9}, 0)],
+    # Table 1: the first step to the oracle pays only at the end
+    "active-credit-assignment": [({"T": 5}, 5), ({"T": 9}, 9)],
+    # Table 1: the umbrella taken at t = 1 pays at t = T (the noise has mean zero)
+    "umbrella-credit-assignment": [({"T": 4}, 4), ({"T": 10}, 10)],
+    # Sec. 2.2: n backups for a choice rewarded n steps later
+    "delayed-choice-backups": [({"n": 1}, 1), ({"n": 7}, 7)],
+}
+
+
+def test_every_exercise_has_derived_answers():
+    assert set(DERIVED) == set(EXERCISES)
+
+
+@pytest.mark.parametrize("name", sorted(DERIVED))
+def test_solutions_match_the_derivations(name):
+    for params, expected in DERIVED[name]:
+        assert solution(name, **params) == expected
+
+
+def test_check_says_unanswered_right_and_wrong(capsys):
+    assert check("active-policy-memory", None, T=6) is None
+    out = capsys.readouterr().out
+    assert "not answered yet" in out and "Active T-Maze with horizon T = 6" in out
+    assert check("active-policy-memory", 5, T=6) is True
+    assert "5 is right" in capsys.readouterr().out
+    assert check("active-policy-memory", np.int64(5), T=6) is True  # numpy integers count
+    capsys.readouterr()
+    assert check("active-policy-memory", 6, T=6) is False
+    out = capsys.readouterr().out
+    assert "6 is not right" in out and "Hint:" in out
+
+
+@pytest.mark.parametrize("answer", ["5", 5.0, True])
+def test_answers_that_are_not_integers_are_refused(answer):
+    with pytest.raises(TypeError, match="answer must be an integer or None"):
+        check("passive-reward-memory", answer, T=5)
+
+
+def test_bad_names_and_parameters_are_refused():
+    with pytest.raises(ValueError, match="name must be one of"):
+        check("no-such-exercise", None, T=5)
+    with pytest.raises(ValueError, match=r"T must be an integer in \[4, 40\]"):
+        solution("passive-reward-memory", T=3)
+    with pytest.raises(ValueError, match=r"T must be an integer in \[4, 40\]"):
+        solution("passive-reward-memory", T=6.5)
+    with pytest.raises(ValueError, match=r"takes the parameters \['n'\]"):
+        solution("delayed-choice-backups", T=5)
