@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from memrl_core.lengths import analyze, delayed_choice_mdp, td0_backup_gaps
+from memrl_core.lengths import TabularPOMDP, analyze, delayed_choice_mdp, td0_backup_gaps
 from memrl_core.lengths.tasks import active_tmaze, memory_length, passive_tmaze, umbrella_length
 
 
@@ -39,6 +39,11 @@ class Exercise:
     hint: str
 
 
+def _length(build: Callable[[int], TabularPOMDP], field: str) -> Callable[[int], int]:
+    """``T -> `` the ``field`` of the :class:`~memrl_core.lengths.LengthReport` of ``build(T)``."""
+    return lambda T: getattr(analyze(build(T), method="scalable"), field)
+
+
 def _first_right_backup(n: int) -> int:
     """The first ``k`` after which the greedy action at the start of ``delayed_choice_mdp(n)`` is
     the good one (action 1), from exact TD(0) backups."""
@@ -51,7 +56,7 @@ EXERCISES: dict[str, Exercise] = {
         question="What is the reward memory length r^M (Def. 1) of the Passive T-Maze with "
                  "horizon T = {T}?",
         ranges={"T": (4, 40)},
-        solve=lambda T: analyze(passive_tmaze(T), method="scalable").reward_memory,
+        solve=_length(passive_tmaze, "reward_memory"),
         hint="Which observation shows where the goal is, and at which step is the reward for "
              "reaching it paid? The suffix must reach back to that observation.",
     ),
@@ -59,7 +64,7 @@ EXERCISES: dict[str, Exercise] = {
         question="What is the policy memory length l_mem(pi*) (Def. 4) of the optimal policy "
                  "with the shortest memory in the Active T-Maze with horizon T = {T}?",
         ranges={"T": (5, 40)},
-        solve=lambda T: analyze(active_tmaze(T), method="scalable").policy_memory,
+        solve=_length(active_tmaze, "policy_memory"),
         hint="At which step does an optimal agent first see the goal, and at which step must it "
              "act on what it saw? Count the observations in between, both included.",
     ),
@@ -67,7 +72,7 @@ EXERCISES: dict[str, Exercise] = {
         question="bsuite's Memory Length task with T = {T} (memrl_core.lengths.tasks."
                  "memory_length): what is its transition memory length tr^M (Def. 2)?",
         ranges={"T": (2, 20)},
-        solve=lambda T: analyze(memory_length(T), method="scalable").transition_memory,
+        solve=_length(memory_length, "transition_memory"),
         hint="Does the next observation depend on the history, or on the actions, at all? "
              "A length counts the observations the prediction needs.",
     ),
@@ -75,7 +80,7 @@ EXERCISES: dict[str, Exercise] = {
         question="What is the credit-assignment length c^M (Def. 3) of the Active T-Maze with "
                  "horizon T = {T}?",
         ranges={"T": (4, 30)},
-        solve=lambda T: analyze(active_tmaze(T), method="scalable").credit_assignment,
+        solve=_length(active_tmaze, "credit_assignment"),
         hint="The first optimal action (stepping left to the oracle) earns nothing at once. "
              "From which n on do the n-step reward sums G_n prefer it?",
     ),
@@ -83,7 +88,7 @@ EXERCISES: dict[str, Exercise] = {
         question="bsuite's Umbrella Length task with T = {T} (memrl_core.lengths.tasks."
                  "umbrella_length): what is its credit-assignment length c^M (Def. 3)?",
         ranges={"T": (2, 20)},
-        solve=lambda T: analyze(umbrella_length(T), method="scalable").credit_assignment,
+        solve=_length(umbrella_length, "credit_assignment"),
         hint="The random rewards on the way have mean zero whatever the agent does. When does "
              "the first action's choice show in the expected rewards?",
     ),
