@@ -40,7 +40,7 @@ class Exercise:
 
 
 def _length(build: Callable[[int], TabularPOMDP], field: str) -> Callable[[int], int]:
-    """``T -> `` the ``field`` of the :class:`~memrl_core.lengths.LengthReport` of ``build(T)``."""
+    """The map ``T -> analyze(build(T)).<field>``: one length of the task built for ``T``."""
     return lambda T: getattr(analyze(build(T), method="scalable"), field)
 
 
