@@ -19,6 +19,7 @@ answer is right (without giving it away when it is not); it returns ``None``, ``
 from __future__ import annotations
 
 import numbers
+import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -134,11 +135,16 @@ def check(name: str, answer: int | None, **params: int) -> bool | None:
     tag = f"[{name}, " + ", ".join(f"{k} = {v}" for k, v in params.items()) + "]"
     question = ex.question.format(**params)
     if answer is None:
-        print(f"{tag} not answered yet: set `answer` to an integer and run the cell again.\n"
-              f"Question: {question}\nHint: {ex.hint}")
+        _say(f"{tag} not answered yet: set `answer` to an integer and run the cell again.",
+             f"Question: {question}", f"Hint: {ex.hint}")
         return None
     if int(answer) == solution(name, **params):
-        print(f"{tag} {answer} is right.")
+        _say(f"{tag} {answer} is right.")
         return True
-    print(f"{tag} {answer} is not right; try again.\nHint: {ex.hint}")
+    _say(f"{tag} {answer} is not right; try again.", f"Hint: {ex.hint}")
     return False
+
+
+def _say(*paragraphs: str) -> None:
+    """Print each paragraph wrapped to the width of a book page's output cell."""
+    print("\n".join(textwrap.fill(p, width=88, subsequent_indent="  ") for p in paragraphs))

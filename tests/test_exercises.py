@@ -35,7 +35,7 @@ def test_solutions_match_the_derivations(name):
 
 def test_check_says_unanswered_right_and_wrong(capsys):
     assert check("active-policy-memory", None, T=6) is None
-    out = capsys.readouterr().out
+    out = " ".join(capsys.readouterr().out.split())  # the text is wrapped to the page width
     assert "not answered yet" in out and "Active T-Maze with horizon T = 6" in out
     assert check("active-policy-memory", 5, T=6) is True
     assert "5 is right" in capsys.readouterr().out
