@@ -1,7 +1,8 @@
 """Exercises for a course lab, whose answers the notebook checks.
 
-Each exercise asks for one length of a task from the paper (Ni et al. 2023, Defs. 1-4) or one
-fact of the TD(0) remark of its Sec. 2.2, for a horizon the student (or the instructor) picks.
+Each exercise asks for one length of a task from the paper (Ni et al. 2023, Defs. 1-4; its
+Table 1 and Appendix B) or one fact of the TD(0) remark of its Sec. 2.2, for a horizon (or
+delay) the student, or the instructor, picks.
 Nothing is stored: :func:`check` computes the right answer with :mod:`memrl_core.lengths` each
 time, so every horizon in the allowed range has its answer.
 
@@ -26,7 +27,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from memrl_core.lengths import TabularPOMDP, analyze, delayed_choice_mdp, td0_backup_gaps
-from memrl_core.lengths.tasks import active_tmaze, memory_length, passive_tmaze, umbrella_length
+from memrl_core.lengths.tasks import (
+    active_tmaze,
+    delayed_execution,
+    heaven_hell,
+    memory_length,
+    passive_tmaze,
+    umbrella_length,
+)
 
 
 @dataclass(frozen=True)
@@ -100,6 +108,35 @@ EXERCISES: dict[str, Exercise] = {
         solve=_first_right_backup,
         hint="Each backup carries reward information one step further back. How many steps "
              "separate the choice from its reward?",
+    ),
+    "heaven-hell-policy-memory": Exercise(
+        question="HeavenHell with a corridor of D = {corridor} cells from the junction to the "
+                 "priest, at its shortest horizon T = 2D + 1 (memrl_core.lengths.tasks."
+                 "heaven_hell): what is the policy memory length l_mem(pi*) (Def. 4)?",
+        ranges={"corridor": (1, 12)},
+        solve=lambda corridor: analyze(heaven_hell(corridor), method="scalable").policy_memory,
+        hint="At which step does an optimal agent hear the priest, and at which step does it "
+             "choose between heaven and hell?",
+    ),
+    "umbrella-policy-memory": Exercise(
+        question="bsuite's Umbrella Length task with T = {T}: what is the policy memory length "
+                 "l_mem(pi*) (Def. 4)? (Its credit-assignment length is the exercise of the "
+                 "credit-assignment chapter.)",
+        ranges={"T": (2, 20)},
+        solve=_length(umbrella_length, "policy_memory"),
+        hint="What does the agent see at every step? Is the task an MDP, and does the optimal "
+             "action depend on what it sees?",
+    ),
+    "delayed-execution-transition-memory": Exercise(
+        question="Delayed execution of n = {n} steps (the paper's Example 7; memrl_core.lengths."
+                 "tasks.delayed_execution(n, 2, 2, 5, seed=0), a random instance with 2 "
+                 "observations, 2 actions and T = 5): what is its transition memory length "
+                 "tr^M (Def. 2)?",
+        ranges={"n": (1, 3)},
+        solve=lambda n: analyze(delayed_execution(n, 2, 2, 5, seed=0),
+                                method="scalable").transition_memory,
+        hint="The next observation depends on o_t and on the action a_{t-n}. How many "
+             "observations must a suffix hold for a_{t-n} to be inside it?",
     ),
 }
 

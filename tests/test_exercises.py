@@ -20,6 +20,12 @@ DERIVED = {
     "umbrella-credit-assignment": [({"T": 4}, 4), ({"T": 10}, 10)],
     # Sec. 2.2: n backups for a choice rewarded n steps later
     "delayed-choice-backups": [({"n": 1}, 1), ({"n": 7}, 7)],
+    # the priest speaks at step D + 1, the choice is made at step 2D + 1: D + 1 observations
+    "heaven-hell-policy-memory": [({"corridor": 1}, 2), ({"corridor": 6}, 7)],
+    # an MDP whose optimal action depends on the observed need: exactly 1
+    "umbrella-policy-memory": [({"T": 3}, 1), ({"T": 12}, 1)],
+    # P(o_{t+1} | o_t, a_{t-n}): the shortest suffix holding a_{t-n} is h_{t-n:t}, n + 1 long
+    "delayed-execution-transition-memory": [({"n": 1}, 2), ({"n": 3}, 4)],
 }
 
 
