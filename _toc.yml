@@ -18,6 +18,9 @@ parts:
       - file: notebooks/06_active_tmaze
       - file: notebooks/07_pixel_tasks
       - file: notebooks/08_occlusion
+  - caption: Labs
+    chapters:
+      - file: notebooks/10_labs
   - caption: Back matter
     chapters:
       - file: book/references

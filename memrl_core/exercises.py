@@ -15,13 +15,18 @@ In a notebook::
 ``check`` prints the question and a hint while ``answer`` is ``None``, then says whether the
 answer is right (without giving it away when it is not); it returns ``None``, ``True`` or
 ``False``. :func:`solution` returns the answer (for the instructor).
+
+For a class: :func:`assignment` draws each student's own parameters from their id (the same
+sheet every time, for the student and the instructor alike), and :func:`grade` counts the
+right answers of a sheet.
 """
 
 from __future__ import annotations
 
 import numbers
 import textwrap
-from collections.abc import Callable
+import zlib
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,3 +190,27 @@ def check(name: str, answer: int | None, **params: int) -> bool | None:
 def _say(*paragraphs: str) -> None:
     """Print each paragraph wrapped to the width of a book page's output cell."""
     print("\n".join(textwrap.fill(p, width=88, subsequent_indent="  ") for p in paragraphs))
+
+
+def assignment(student: str) -> dict[str, dict[str, int]]:
+    """Every exercise's parameters for one student: drawn uniformly from each range by a
+    generator seeded with the CRC-32 of ``student`` (an id or a name), so the sheet is the same
+    on every machine and in every session."""
+    if not isinstance(student, str) or not student.strip():
+        raise ValueError(f"student must be a non-empty string (an id or a name), got {student!r}")
+    rng = np.random.default_rng(zlib.crc32(student.strip().encode()))
+    return {name: {key: int(rng.integers(low, high + 1)) for key, (low, high) in ex.ranges.items()}
+            for name, ex in EXERCISES.items()}
+
+
+def grade(student: str, answers: Mapping[str, int | None]) -> tuple[int, int]:
+    """``(right, total)`` for a student's ``answers`` (exercise name -> answer) to their
+    :func:`assignment`; a missing or ``None`` answer counts as not right."""
+    unknown = set(answers) - set(EXERCISES)
+    if unknown:
+        raise ValueError(f"answers has unknown exercises {sorted(unknown)}; the exercises are "
+                         f"{sorted(EXERCISES)}")
+    sheet = assignment(student)
+    right = sum(answers.get(name) is not None and int(answers[name]) == solution(name, **params)
+                for name, params in sheet.items())
+    return right, len(sheet)
