@@ -23,6 +23,7 @@ right answers of a sheet.
 
 from __future__ import annotations
 
+import html
 import numbers
 import textwrap
 import zlib
@@ -214,3 +215,15 @@ def grade(student: str, answers: Mapping[str, int | None]) -> tuple[int, int]:
     right = sum(answers.get(name) is not None and int(answers[name]) == solution(name, **params)
                 for name, params in sheet.items())
     return right, len(sheet)
+
+
+def exercises_html() -> str:
+    """Every exercise as a row of an HTML table: its name, the ranges of its parameters and its
+    question (with the parameters as placeholders)."""
+    rows = []
+    for name, ex in EXERCISES.items():
+        ranges = ", ".join(f"{k} in [{lo}, {hi}]" for k, (lo, hi) in ex.ranges.items())
+        rows.append(f"<tr><td><code>{name}</code></td><td>{ranges}</td>"
+                    f"<td>{html.escape(ex.question)}</td></tr>")
+    return ("<table><tr><th>exercise</th><th>parameters</th><th>question</th></tr>"
+            + "".join(rows) + "</table>")

@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-from memrl_core.exercises import EXERCISES, assignment, check, grade, solution
+from memrl_core.exercises import EXERCISES, assignment, check, exercises_html, grade, solution
 
 # name -> (the answer derived by hand, as a function of the parameters; two parameter sets)
 DERIVED = {
@@ -93,3 +93,9 @@ def test_grade_counts_the_right_answers():
     assert grade("grace", answers) == (len(EXERCISES) - 2, len(EXERCISES))
     with pytest.raises(ValueError, match="unknown exercises"):
         grade("grace", {"no-such-exercise": 1})
+
+
+def test_the_html_table_has_a_row_per_exercise_with_its_question_escaped():
+    table = exercises_html()
+    assert table.count("<tr>") == len(EXERCISES) + 1  # the header row, then one per exercise
+    assert "bsuite&#x27;s Umbrella Length" in table and "bsuite's" not in table
