@@ -35,7 +35,6 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
-from torch.func import functional_call
 
 from memrl_core.agents import DDQN, DDQNConfig
 from memrl_core.agents.common import autocast, mlp, optimise, soft_update
@@ -127,30 +126,23 @@ def profile_summary(update: Callable[[], object], n: int = 20, top: int = 8) -> 
 class MinimalQNetwork(nn.Module):
     """The agent's Q network with everything but its kernels removed: one ``Linear+ReLU`` embedding
     of ``[o_t, one_hot(a_{t-1})]`` (the agent embeds the two apart and concatenates), then the
-    sequence model, then the Q MLP. The LSTM runs time-major (``[L, B, F]``), so its output is
-    contiguous and the MLP runs as plain matrix products; under bfloat16 autocast it takes
-    bfloat16 weights as ``LSTMEncoder`` does. GPT is the package's ``GPTEncoder``, batch-first
-    as in the agent."""
+    sequence model, then the Q MLP. The sequence model is the package's ``LSTMEncoder`` (its own
+    bfloat16 path included) run time-major (``[L, B, F]``), so its output is contiguous and the
+    MLP runs as plain matrix products, or its ``GPTEncoder``, batch-first as in the agent."""
 
     def __init__(self, encoder: str, in_dim: int, num_actions: int, max_len: int) -> None:
         super().__init__()
         width = 48 if encoder == "lstm" else 128  # the agent's embedding widths (32+16, 64+64)
         self.embed = nn.Sequential(nn.Linear(in_dim, width), nn.ReLU())
-        self.seq = (nn.LSTM(width, 128) if encoder == "lstm"
-                    else GPTEncoder(width, 128, 1, 1, 0.1, max_len))
+        if encoder == "lstm":
+            self.seq: nn.Module = LSTMEncoder(width, 128)
+            self.seq.lstm.batch_first = False  # time-major
+        else:
+            self.seq = GPTEncoder(width, 128, 1, 1, 0.1, max_len)
         self.q = mlp(128, (256, 256), num_actions)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        e = self.embed(x)
-        if isinstance(self.seq, nn.LSTM) and torch.is_autocast_enabled(x.device.type):
-            with torch.autocast(x.device.type, enabled=False):
-                weights = {n: p.to(torch.bfloat16) for n, p in self.seq.named_parameters()}
-                z, _ = functional_call(self.seq, weights, (e.to(torch.bfloat16),))
-        elif isinstance(self.seq, nn.LSTM):
-            z, _ = self.seq(e)
-        else:
-            z = self.seq(e)
-        return self.q(z)
+        return self.q(self.seq(self.embed(x)))
 
 
 def minimal_update(T: int, encoder: str, bf16: bool) -> Callable[[], None]:
@@ -170,7 +162,8 @@ def minimal_update(T: int, encoder: str, bf16: bool) -> Callable[[], None]:
     online = MinimalQNetwork(encoder, x.shape[-1], agent.num_actions, T + 1)
     target = copy.deepcopy(online).requires_grad_(False).eval()
     params, target_params = list(online.parameters()), list(target.parameters())
-    optimiser = torch.optim.Adam(params, lr=3e-4, fused=True)
+    cfg = agent.cfg  # the agent's gamma, tau, lr and clipping
+    optimiser = torch.optim.Adam(params, lr=cfg.lr, fused=True)
 
     def update() -> None:
         with autocast(bf16, torch.device("cpu")):
@@ -178,11 +171,11 @@ def minimal_update(T: int, encoder: str, bf16: bool) -> Callable[[], None]:
             with torch.no_grad():
                 q_bar = target(x).float()
         a_star = q.narrow(time_dim, 1, T).detach().argmax(-1, keepdim=True)
-        y = rewards + 0.99 * (1.0 - terminated) * q_bar.narrow(time_dim, 1, T).gather(
+        y = rewards + cfg.gamma * (1.0 - terminated) * q_bar.narrow(time_dim, 1, T).gather(
             -1, a_star).squeeze(-1)
         q_sa = q.narrow(time_dim, 0, T).gather(-1, actions).squeeze(-1)
-        optimise(((q_sa - y) ** 2).mean(), optimiser, params, 1.0, "floor")
-        soft_update(target_params, params, 0.005)
+        optimise(((q_sa - y) ** 2).mean(), optimiser, params, cfg.grad_clip, "floor")
+        soft_update(target_params, params, cfg.tau)
 
     return update
 

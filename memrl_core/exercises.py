@@ -54,9 +54,15 @@ class Exercise:
     hint: str
 
 
-def _length(build: Callable[[int], TabularPOMDP], field: str) -> Callable[[int], int]:
-    """The map ``T -> analyze(build(T)).<field>``: one length of the task built for ``T``."""
-    return lambda T: getattr(analyze(build(T), method="scalable"), field)
+def _length(build: Callable[..., TabularPOMDP], field: str) -> Callable[..., int]:
+    """The map ``params -> analyze(build(**params)).<field>``: one length of the task built
+    with the exercise's parameters."""
+    return lambda **params: getattr(analyze(build(**params), method="scalable"), field)
+
+
+def _is_integer(x: object) -> bool:
+    """An integer (Python's or numpy's), and not a bool."""
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
 
 
 def _first_right_backup(n: int) -> int:
@@ -120,7 +126,7 @@ EXERCISES: dict[str, Exercise] = {
                  "priest, at its shortest horizon T = 2D + 1 (memrl_core.lengths.tasks."
                  "heaven_hell): what is the policy memory length l_mem(pi*) (Def. 4)?",
         ranges={"corridor": (1, 12)},
-        solve=lambda corridor: analyze(heaven_hell(corridor), method="scalable").policy_memory,
+        solve=_length(heaven_hell, "policy_memory"),
         hint="At which step does an optimal agent hear the priest, and at which step does it "
              "choose between heaven and hell?",
     ),
@@ -139,8 +145,7 @@ EXERCISES: dict[str, Exercise] = {
                  "observations, 2 actions and T = 5): what is its transition memory length "
                  "tr^M (Def. 2)?",
         ranges={"n": (1, 3)},
-        solve=lambda n: analyze(delayed_execution(n, 2, 2, 5, seed=0),
-                                method="scalable").transition_memory,
+        solve=_length(lambda n: delayed_execution(n, 2, 2, 5, seed=0), "transition_memory"),
         hint="The next observation depends on o_t and on the action a_{t-n}. How many "
              "observations must a suffix hold for a_{t-n} to be inside it?",
     ),
@@ -156,8 +161,7 @@ def _exercise(name: str, params: dict[str, int]) -> Exercise:
                          f"{sorted(params)}")
     for key, (low, high) in ex.ranges.items():
         value = params[key]
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) \
-                or not low <= value <= high:
+        if not (_is_integer(value) and low <= value <= high):
             raise ValueError(f"{key} must be an integer in [{low}, {high}] for exercise "
                              f"{name!r}, got {value!r}")
     return ex
@@ -172,8 +176,7 @@ def check(name: str, answer: int | None, **params: int) -> bool | None:
     """Print whether ``answer`` is right; ``None`` means not answered yet (prints the question
     and a hint). Returns ``None``, ``True`` or ``False``."""
     ex = _exercise(name, params)
-    if answer is not None and (isinstance(answer, bool) or not isinstance(
-            answer, numbers.Integral)):
+    if answer is not None and not _is_integer(answer):
         raise TypeError(f"answer must be an integer or None, got {answer!r}")
     tag = f"[{name}, " + ", ".join(f"{k} = {v}" for k, v in params.items()) + "]"
     question = ex.question.format(**params)
