@@ -2,23 +2,30 @@
 #   make book   set up .venv if missing, execute the notebooks at the quick budget, build the HTML
 #   make test   set up .venv if missing, run every test: unit tests, notebooks (nbval), the book
 #               build from the checked notebooks, and a real-browser check of the built pages
-# Other targets: make lab (JupyterLab), make sync (re-pair and re-execute edited notebooks).
+# Other targets: make lab (JupyterLab), make sync (re-pair and re-execute edited notebooks),
+#               make lock (regenerate requirements.lock; then make sync and review the diff).
 
 PYTHON      ?= python3
 VENV        := .venv
+LOCK        := requirements.lock
 BIN         := $(VENV)/bin
 NOTEBOOKS   := $(sort $(wildcard notebooks/*.md))
 export PYTHONHASHSEED := 0
 export MEMRL_BUDGET ?= quick
 
-.PHONY: book test lab sync unit nbval lint book-checked browser clean
+.PHONY: book test lab sync lock unit nbval lint book-checked browser clean
 
-$(BIN)/.installed: pyproject.toml
+# Every package comes from the lock: pip first, then torch alone (the locked CPU wheel, so that no
+# other package can pull a CUDA build), then the whole locked set and the package itself.
+$(BIN)/.installed: pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[book,test,mujoco]'
+	$(BIN)/python -m pip install --quiet --upgrade -c $(LOCK) pip
+	$(BIN)/pip install --quiet -c $(LOCK) torch
+	$(BIN)/pip install --quiet -r $(LOCK) -e '.[book,test,mujoco]'
 	touch $@
+
+lock:
+	$(PYTHON) scripts/lock.py
 
 # The ipywidgets and MathJax JavaScript, served from the book itself so that widgets and
 # equations render offline (by default both load from public CDNs).
