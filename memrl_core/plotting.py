@@ -1,8 +1,7 @@
 """Plots in the paper's protocol: the mean over seeds with a 95% confidence band.
 
 The paper (Appendix, "Plotting details") shows the mean and its 95% confidence interval over
-seeds. Here the interval is the normal one, ``mean ± 1.96 · s / sqrt(n)`` with the sample standard
-deviation ``s`` of ``n`` seeds (zero width for one seed).
+seeds, as :func:`memrl_core.stats.mean_ci95` computes it (the normal interval).
 
 The experiment figures (below) follow the paper's two kinds of plot: learning curves, and the
 aggregation of *final performance* (the mean of the evaluations during the last 5% of
@@ -18,23 +17,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from memrl_core.stats import mean_ci95
+
 if TYPE_CHECKING:
     from memrl_core.experiments.results import ExperimentResults
     from memrl_core.experiments.specs import Arm
-
-
-def mean_ci95(
-    samples: np.ndarray | Sequence[float], axis: int = 0
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and half-width of the normal 95% confidence interval along ``axis``."""
-    x = np.asarray(samples, dtype=float)
-    n = x.shape[axis]
-    if n == 0:
-        raise ValueError("samples must hold at least one value along the chosen axis")
-    mean = x.mean(axis=axis)
-    if n == 1:
-        return mean, np.zeros_like(mean)
-    return mean, 1.96 * x.std(axis=axis, ddof=1) / np.sqrt(n)
 
 
 def plot_mean_ci(

@@ -49,7 +49,8 @@ from matplotlib.figure import Figure
 from memrl_core.budget import BUDGETS
 from memrl_core.experiments.results import final_performance, read_run_csv, read_runs_meta
 from memrl_core.experiments.specs import Arm, RunSpec
-from memrl_core.plotting import mean_ci95, plot_mean_ci
+from memrl_core.plotting import plot_mean_ci
+from memrl_core.stats import mean_ci95
 from memrl_core.train import TrainConfig
 
 CONTEXT = 64  # the paper's context length on the occlusion tasks (App. D.1)

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
-from memrl_core.plotting import mean_ci95
+from memrl_core.stats import mean_ci95
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
