@@ -40,7 +40,7 @@ gym.register(
     kwargs={"T": 10},
 )
 
-# --- Pixel tasks (issue 6) and -P / -V occlusion tasks (issue 7) ---
+# --- Pixel tasks (Passive Visual Match, Key-to-Door) and -P / -V occlusion tasks ---
 gym.register(
     id="memrl/PassiveVisualMatch-v0",
     entry_point="memrl_core.envs.visual_match:PassiveVisualMatch",
@@ -58,7 +58,7 @@ for _id, _task, _part in occlusion_specs():
         kwargs={"task": _task, "part": _part},
     )
 
-# --- Pixel tasks channels first, in [0, 1], as the CNN embedder reads them (issue 6, agents) ---
+# --- Pixel tasks channels first, in [0, 1], as the agents' CNN embedder reads them ---
 gym.register(
     id="memrl/PassiveVisualMatch-CHW-v0",
     entry_point="memrl_core.envs.channels_first:make_channels_first",

@@ -46,7 +46,7 @@ __all__ = [
     "score",
 ]
 
-# --- Pixel tasks (issue 6): Passive Visual Match and Key-to-Door with SAC-Discrete + CNN ------
+# --- Pixel tasks: Passive Visual Match and Key-to-Door with SAC-Discrete + CNN ----------------
 # Their specs join EXPERIMENTS, so `reproduce` and the CLI run them like the T-Maze sweeps.
 from memrl_core.experiments.pixel import (  # noqa: E402
     PIXEL_EXPERIMENTS,
@@ -67,7 +67,7 @@ __all__ += [
     "scripted_references",
 ]
 
-# --- Occlusion tasks (issue 7): -P / -V with context-64 TD3, LSTM vs GPT --------------------
+# --- Occlusion tasks: -P / -V with context-64 TD3, LSTM vs GPT ------------------------------
 # The spec joins EXPERIMENTS, so `reproduce occlusion` and the CLI run it like the others.
 from memrl_core.experiments.occlusion import (  # noqa: E402
     OCCLUSION,
