@@ -1,0 +1,390 @@
+"""Whether our numbers reproduce a claim of the paper, decided by a rule instead of by hand.
+
+A :class:`Claim` is one sentence of the paper as data: the experiment it is about, the arms it
+names, the metric, the range of lengths it speaks of, the kind of statement it is
+(:class:`Kind`) and the paper's own number, as text. :func:`verdict` applies the rule of the
+claim's kind to our :class:`Estimate` s (mean and 95% interval over seeds of the final
+performance, at each length we ran) and returns one of four words: ``reproduced``,
+``partly reproduced``, ``not reproduced`` or ``untested``. :class:`ClaimTable` shows the claims
+of a chapter, their verdicts and the rules that decided them, as HTML and as text.
+
+Which lengths count (the same for every kind, :data:`TESTED_RULE`): a length is *tested* when
+it lies in the claim's range and every arm the claim names has results there from at least two
+seeds (one seed has no interval). No tested length: ``untested``. The rule of each kind is the
+docstring of its condition below (:data:`RULES`), so the chapters print the very text that the
+code applies.
+
+:data:`CLAIMS` holds the claims of the four experiment chapters; :func:`sweep_estimates`,
+:func:`pixel_estimates` and :func:`occlusion_estimates` turn their results into estimates.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import textwrap
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from memrl_core.experiments.occlusion import OCCLUSION_ARMS, OcclusionResults, summary_table
+from memrl_core.experiments.results import ExperimentResults, final_table
+from memrl_core.experiments.specs import GPT_1, GPT_2, GPT_4, LSTM, Arm
+
+REPRODUCED = "reproduced"
+PARTLY = "partly reproduced"
+NOT_REPRODUCED = "not reproduced"
+UNTESTED = "untested"
+MIN_SEEDS = 2
+
+Point = int | str
+"""Where a number was measured: a length (``T``, a phase-2 length) or the name of a task."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The final performance of one arm at one point: mean over ``n`` seeds and the half-width
+    ``ci95`` of its normal 95% interval."""
+
+    mean: float
+    ci95: float
+    n: int
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mean) and math.isfinite(self.ci95)):
+            raise ValueError(f"an estimate needs a finite mean and interval, got {self}")
+        if self.ci95 < 0 or self.n < 1:
+            raise ValueError(f"an estimate needs ci95 >= 0 and n >= 1, got {self}")
+
+    @property
+    def low(self) -> float:
+        return self.mean - self.ci95
+
+    @property
+    def high(self) -> float:
+        return self.mean + self.ci95
+
+
+Estimates = Mapping[Arm, Mapping[Point, Estimate]]
+"""Our numbers for one experiment and metric: ``estimates[arm][point]``."""
+
+
+class Kind(Enum):
+    """What a claim says, and so which rule judges it."""
+
+    AT_LEAST = "at least"
+    AT_LINE = "at the line"
+    ABOVE = "above"
+    NOT_ABOVE = "not above"
+    DEGRADES = "degrades"
+
+
+def _at_least(e: Sequence[Estimate], level: float) -> bool:
+    """At least a level (for example "success ≈ 1 at every T"): at a tested length, the claim
+    holds if every arm's mean is at least the level. Reproduced: it holds at every tested
+    length; partly reproduced: at some; not reproduced: at none."""
+    return all(x.mean >= level for x in e)
+
+
+def _at_line(e: Sequence[Estimate], level: float) -> bool:
+    """No better than a reference line (for example "falls to the Markovian 0.5"): at a tested
+    length, the claim holds if every arm's 95% interval reaches down to the line or below it
+    (mean − half-width ≤ line). Reproduced: it holds at every tested length; partly reproduced:
+    at some; not reproduced: at none."""
+    return all(x.low <= level for x in e)
+
+
+def _above(e: Sequence[Estimate], level: float) -> bool:
+    """A above B (the first arm named above the second): at a tested length, the claim holds if
+    A's 95% interval lies wholly above B's (the intervals do not overlap). Reproduced: it holds
+    at every tested length; partly reproduced: at some; not reproduced: at none (overlapping
+    intervals do not show an ordering)."""
+    a, b = e
+    return a.low > b.high
+
+
+def _not_above(e: Sequence[Estimate], level: float) -> bool:
+    """A no better than B: at a tested length, the claim holds unless A's 95% interval lies
+    wholly above B's. Reproduced: it holds at every tested length; partly reproduced: at some;
+    not reproduced: at none."""
+    a, b = e
+    return a.low <= b.high
+
+
+def _degrades(first: Estimate, last: Estimate) -> int:
+    """Degrades as the length grows: each arm is compared at the shortest and the longest
+    tested length (at least two are needed, else untested). Reproduced: for every arm the 95%
+    interval at the longest length lies wholly below the one at the shortest; not reproduced:
+    no arm's mean is lower at the longest length; partly reproduced: in between."""
+    return 2 if last.high < first.low else 1 if last.mean < first.mean else 0
+
+
+TESTED_RULE = ("A length counts as tested when it lies in the range the claim speaks of and "
+               f"every arm the claim names has results there from at least {MIN_SEEDS} seeds "
+               "(one seed has no interval). No tested length: untested.")
+PointRule = Callable[[Sequence[Estimate], float], bool]
+_POINT_RULES: dict[Kind, PointRule] = {
+    Kind.AT_LEAST: _at_least, Kind.AT_LINE: _at_line, Kind.ABOVE: _above,
+    Kind.NOT_ABOVE: _not_above,
+}
+RULES: dict[Kind, str] = {
+    kind: " ".join((fn.__doc__ or "").split())
+    for kind, fn in (*_POINT_RULES.items(), (Kind.DEGRADES, _degrades))
+}
+"""Each kind's rule in words: the docstring of the function that applies it."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper as data.
+
+    ``arms``: the arms it names (for :attr:`Kind.ABOVE` and :attr:`Kind.NOT_ABOVE`, A then B);
+    ``level``: the threshold or reference line of :attr:`Kind.AT_LEAST` / :attr:`Kind.AT_LINE`;
+    ``lengths``: the inclusive range ``(low, high)`` of lengths it speaks of (``None``: open);
+    ``task``: for results by task (the occlusion tasks), the task it speaks of;
+    ``axis``: how the chapter names a length (``"T"``, ``"phase 2"``); ``digits``: decimals."""
+
+    experiment: str
+    statement: str
+    paper: str
+    kind: Kind
+    arms: tuple[Arm, ...]
+    metric: str = "eval_success"
+    level: float | None = None
+    lengths: tuple[int | None, int | None] = (None, None)
+    task: str | None = None
+    axis: str = "T"
+    digits: int = 2
+
+    def __post_init__(self) -> None:
+        pair = self.kind in (Kind.ABOVE, Kind.NOT_ABOVE)
+        if pair and len(self.arms) != 2:
+            raise ValueError(f"a {self.kind.value!r} claim compares two arms, got {self.arms}")
+        if not self.arms:
+            raise ValueError("a claim names at least one arm")
+        if (self.kind in (Kind.AT_LEAST, Kind.AT_LINE)) != (self.level is not None):
+            raise ValueError(f"a level belongs to 'at least' and 'at the line' claims only, "
+                             f"got kind {self.kind.value!r} and level {self.level}")
+
+    def covers(self, point: Point) -> bool:
+        """Whether the claim speaks of ``point``: a length in :attr:`lengths`, or its task."""
+        if isinstance(point, str):
+            return self.task is None or point == self.task
+        low, high = self.lengths
+        return (low is None or point >= low) and (high is None or point <= high)
+
+    def where(self, point: Point) -> str:
+        """``point`` in words: ``T = 50``, ``phase 2 = 10`` or a task's name."""
+        return point if isinstance(point, str) else f"{self.axis} = {point}"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of :func:`verdict`: the word, the tested points where the claim holds and
+    where it fails, and our numbers at the tested points as text."""
+
+    claim: Claim
+    word: str
+    holds: tuple[Point, ...]
+    fails: tuple[Point, ...]
+    ours: str
+
+    @property
+    def reason(self) -> str:
+        """Why, in a few words: where the claim holds and where it does not."""
+        c = self.claim
+        if self.word == UNTESTED:
+            return self.ours
+        if c.kind is Kind.DEGRADES:
+            return f"from {c.where(self.holds[0])} to {c.where(self.holds[-1])}"
+        parts = []
+        if self.holds:
+            parts.append("holds at " + ", ".join(c.where(p) for p in self.holds))
+        if self.fails:
+            parts.append("not at " + ", ".join(c.where(p) for p in self.fails))
+        return "; ".join(parts)
+
+
+def _fmt(e: Estimate, digits: int) -> str:
+    return f"{e.mean:.{digits}f} ± {e.ci95:.{digits}f}"
+
+
+def verdict(claim: Claim, estimates: Estimates) -> Verdict:
+    """Apply the rule of ``claim.kind`` (:data:`RULES`, :data:`TESTED_RULE`) to ``estimates``.
+    Raises ``ValueError`` if ``estimates`` holds no number at all, or none for an arm the claim
+    names (a results folder that does not match the claim)."""
+    if not any(estimates.values()):
+        raise ValueError(f"no results to judge the claim {claim.statement!r} on")
+    missing = [a.label for a in claim.arms if not estimates.get(a)]
+    if missing:
+        raise ValueError(f"no results for {', '.join(missing)} (claim {claim.statement!r})")
+    seen = dict.fromkeys(p for a in claim.arms for p in estimates[a])
+    measured = (sorted(p for p in seen if isinstance(p, int))
+                + [p for p in seen if isinstance(p, str)])
+    tested = [p for p in measured if claim.covers(p)
+              and all(p in estimates[a] and estimates[a][p].n >= MIN_SEEDS for a in claim.arms)]
+    if claim.kind is Kind.DEGRADES:
+        if any(isinstance(p, str) for p in tested):
+            raise ValueError("a 'degrades' claim needs lengths, not tasks")
+        tested = tested[:1] + tested[-1:] if len(tested) >= 2 else []
+    if not tested:
+        need = ("fewer than two tested lengths" if claim.kind is Kind.DEGRADES
+                else "no tested length")
+        ours = (f"{need} in the claim's range (ours: "
+                + ", ".join(claim.where(p) for p in measured) + ")")
+        return Verdict(claim, UNTESTED, (), (), ours)
+    ours = "; ".join(
+        f"{a.label}: " + ", ".join(f"{_fmt(estimates[a][p], claim.digits)} at {claim.where(p)}"
+                                   for p in tested) for a in claim.arms)
+    if claim.kind is Kind.DEGRADES:
+        scores = [_degrades(estimates[a][tested[0]], estimates[a][tested[-1]])
+                  for a in claim.arms]
+        word = (REPRODUCED if min(scores) == 2 else NOT_REPRODUCED if max(scores) == 0
+                else PARTLY)
+        return Verdict(claim, word, tuple(tested), (), ours)
+    rule = _POINT_RULES[claim.kind]
+    level = math.nan if claim.level is None else claim.level  # the pair rules take none
+    ok = {p: rule([estimates[a][p] for a in claim.arms], level) for p in tested}
+    holds = tuple(p for p in tested if ok[p])
+    fails = tuple(p for p in tested if not ok[p])
+    word = REPRODUCED if not fails else NOT_REPRODUCED if not holds else PARTLY
+    return Verdict(claim, word, holds, fails, ours)
+
+
+# -- our numbers ------------------------------------------------------------------------------
+
+def sweep_estimates(results: ExperimentResults, metric: str,
+                    length: Callable[[int], int] | None = None) -> dict[Arm, dict[int, Estimate]]:
+    """The final performance in ``metric`` of every arm at every ``T`` of a sweep (T-Mazes,
+    pixel tasks), keyed by ``length(T)`` (default: ``T`` itself)."""
+    out: dict[Arm, dict[int, Estimate]] = {}
+    for row in final_table(results, metric):
+        key = row["T"] if length is None else length(row["T"])
+        out.setdefault(row["arm"], {})[key] = Estimate(row["mean"], row["ci95"], row["n"])
+    return out
+
+
+def pixel_estimates(results: ExperimentResults, metric: str) -> dict[Arm, dict[int, Estimate]]:
+    """:func:`sweep_estimates` of a pixel task keyed by its phase-2 length."""
+    return sweep_estimates(results, metric, results.spec.budget(results.budget).phase2_of)
+
+
+def occlusion_estimates(results: OcclusionResults,
+                        metric: str) -> dict[Arm, dict[str, Estimate]]:
+    """Per arm and task: ``metric`` ``"final"`` (the final return) or ``"auc"`` (the mean
+    return over training, the chapter's measure of sample efficiency)."""
+    if metric not in ("final", "auc"):
+        raise ValueError(f"metric must be 'final' or 'auc', got {metric!r}")
+    arms = {a.label: a for a in OCCLUSION_ARMS}
+    out: dict[Arm, dict[str, Estimate]] = {}
+    for row in summary_table(results):
+        out.setdefault(arms[row["arm"]], {})[row["task"]] = Estimate(
+            row[f"{metric}_mean"], row[f"{metric}_ci95"], row["seeds"])
+    return out
+
+
+# -- the table --------------------------------------------------------------------------------
+
+class ClaimTable:
+    """Claims beside our numbers and their verdicts, with the rules used, for a notebook: HTML
+    in the book, the same content as text (``repr``) where HTML is not shown (and for nbval,
+    which compares the text)."""
+
+    HEADER = ("the paper's claim", "the paper's number", "ours", "verdict")
+
+    def __init__(self, verdicts: Sequence[Verdict], width: int = 88) -> None:
+        self.verdicts = list(verdicts)
+        self.width = width
+
+    def _rows(self) -> list[tuple[str, str, str, str]]:
+        return [(v.claim.statement, v.claim.paper, v.ours, f"{v.word} ({v.reason})")
+                if v.word != UNTESTED else (v.claim.statement, v.claim.paper, v.ours, v.word)
+                for v in self.verdicts]
+
+    def rules(self) -> list[str]:
+        """The rule of each kind in the table, then which lengths count as tested."""
+        kinds = dict.fromkeys(v.claim.kind for v in self.verdicts)
+        return [f"{kind.value}: {RULES[kind]}" for kind in kinds] + [TESTED_RULE]
+
+    def _repr_html_(self) -> str:
+        th = "".join(f"<th>{h}</th>" for h in self.HEADER)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{html.escape(cell)}</td>" for cell in row[:3])
+            + f"<td><b>{html.escape(v.word)}</b>"
+            + (f" ({html.escape(v.reason)})" if v.word != UNTESTED else "") + "</td></tr>"
+            for row, v in zip(self._rows(), self.verdicts, strict=True))
+        rules = "".join(f"<li>{html.escape(r)}</li>" for r in self.rules())
+        return (f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
+                f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
+
+    def __repr__(self) -> str:
+        lines = []
+        for row in self._rows():
+            for name, cell in zip(self.HEADER, row, strict=True):
+                lines += textwrap.wrap(cell, self.width, initial_indent=f"{name}: ",
+                                       subsequent_indent="    ")
+            lines.append("")
+        lines.append("How the verdicts are decided:")
+        for r in self.rules():
+            lines += textwrap.wrap(r, self.width, initial_indent="- ", subsequent_indent="  ")
+        return "\n".join(lines)
+
+
+def claims_of(experiment: str) -> list[Claim]:
+    """The claims of :data:`CLAIMS` about ``experiment``, in their order."""
+    return [c for c in CLAIMS if c.experiment == experiment]
+
+
+# -- the claims of the experiment chapters ----------------------------------------------------
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("passive-tmaze", "GPT keeps solving Passive T-Maze as the memory length grows",
+          "success ≈ 1 at every T from 50 to 1500 (Figs. 2 and 3)",
+          Kind.AT_LEAST, (GPT_1,), level=0.95, lengths=(None, 1500)),
+    Claim("passive-tmaze", "the LSTM falls to the optimal Markovian success rate 0.5",
+          "from T = 250 on (Fig. 2)", Kind.AT_LINE, (LSTM,), level=0.5, lengths=(250, None)),
+    Claim("passive-tmaze", "GPT is ahead of the LSTM on Passive T-Maze",
+          "clearly, at T ≥ 500 (Figs. 2 and 3)", Kind.ABOVE, (GPT_1, LSTM)),
+    Claim("active-tmaze", "the LSTM degrades as the credit-assignment length grows",
+          "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (LSTM,)),
+    Claim("active-tmaze", "GPT degrades as the credit-assignment length grows",
+          "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (GPT_2,)),
+    Claim("active-tmaze", "both encoders fall to the greedy line 0.5 at long lengths",
+          "both fail at T = 250 and beyond (Fig. 4)", Kind.AT_LINE, (LSTM, GPT_2),
+          level=0.5, lengths=(250, None)),
+    Claim("active-tmaze", "GPT assigns credit better than the LSTM at medium lengths",
+          "GPT ahead around T = 100 (Fig. 4)", Kind.ABOVE, (GPT_2, LSTM), lengths=(50, 150)),
+    Claim("active-tmaze", "the agents walk the corridor well: the return is above 0",
+          "returns above 0 at every T (Fig. 4)", Kind.AT_LEAST, (LSTM, GPT_2),
+          metric="eval_return", level=0.0),
+    Claim("active-scaling", "GPT (2, 2) is better than (1, 1) at short and medium lengths",
+          "(2, 2) above (1, 1) up to T = 100 (Fig. 5)", Kind.ABOVE, (GPT_2, GPT_1),
+          lengths=(None, 100)),
+    Claim("active-scaling", "GPT (4, 4) is better than (1, 1) at short and medium lengths",
+          "(4, 4) above (1, 1) up to T = 100 (Fig. 5)", Kind.ABOVE, (GPT_4, GPT_1),
+          lengths=(None, 100)),
+    Claim("active-scaling", "GPT (4, 4) is no better than (2, 2)",
+          "similar or worse at every T (Fig. 5)", Kind.NOT_ABOVE, (GPT_4, GPT_2)),
+    Claim("active-scaling", "no depth fixes long-term credit assignment: all at the line 0.5",
+          "all three equal at T = 250 and beyond (Fig. 5)", Kind.AT_LINE,
+          (GPT_1, GPT_2, GPT_4), level=0.5, lengths=(250, None)),
+    Claim("visual-match", "Transformers help memory: GPT's success is above the LSTM's",
+          "GPT slightly ahead above memory length 120 (pixel figure)", Kind.ABOVE,
+          (GPT_1, LSTM), axis="phase 2"),
+    Claim("visual-match", "at long memory lengths both stay near the Markovian 1/3",
+          "both close to 1/3 at phase-2 lengths 60 to 1000 (pixel figure)", Kind.AT_LINE,
+          (GPT_1, LSTM), level=1 / 3, lengths=(60, 1000), axis="phase 2"),
+    Claim("visual-match", "GPT collects a higher return than the LSTM",
+          "a much higher return at every length (pixel figure)", Kind.ABOVE, (GPT_1, LSTM),
+          metric="eval_return", axis="phase 2", digits=1),
+    Claim("key-to-door", "GPT credits the key better than the LSTM at medium lengths",
+          "GPT better around credit-assignment length 100 (credit-assignment figure)",
+          Kind.ABOVE, (GPT_1, LSTM), lengths=(60, 150), axis="phase 2"),
+    Claim("key-to-door", "neither encoder credits the key at long lengths: success near 0",
+          "low success at credit-assignment length 250 (credit-assignment figure)",
+          Kind.AT_LINE, (GPT_1, LSTM), level=0.0, lengths=(250, None), axis="phase 2"),
+    *(Claim("occlusion", f"the LSTM learns sooner than GPT on {task} (mean return over "
+            "training)", "LSTM ahead on most PyBullet -P and -V tasks over 1.5M steps "
+            "(Sec. 5.3)", Kind.ABOVE, OCCLUSION_ARMS, metric="auc", task=task, digits=0)
+      for task in ("Pendulum-P", "Pendulum-V", "HalfCheetah-P")),
+)

@@ -1,0 +1,144 @@
+"""The verdict rules on hand-made numbers, each verdict derived by hand from the rule's words."""
+
+import math
+
+import pytest
+
+from memrl_core.experiments.specs import GPT_1, GPT_2, LSTM
+from memrl_core.experiments.verdicts import (
+    CLAIMS,
+    NOT_REPRODUCED,
+    PARTLY,
+    REPRODUCED,
+    RULES,
+    UNTESTED,
+    Claim,
+    ClaimTable,
+    Estimate,
+    Kind,
+    verdict,
+)
+
+
+def est(mean: float, ci95: float = 0.1, n: int = 5) -> Estimate:
+    return Estimate(mean, ci95, n)
+
+
+def claim(kind: Kind, arms=(GPT_1, LSTM), **kw) -> Claim:
+    return Claim("passive-tmaze", "a claim", "the paper's number", kind, arms, **kw)
+
+
+def test_at_least_every_some_none():
+    c = claim(Kind.AT_LEAST, (GPT_1,), level=0.95)
+    assert verdict(c, {GPT_1: {10: est(1.0), 20: est(0.95)}}).word == REPRODUCED  # 0.95 >= 0.95
+    v = verdict(c, {GPT_1: {10: est(1.0), 20: est(0.9), 50: est(0.3)}})
+    assert (v.word, v.holds, v.fails) == (PARTLY, (10,), (20, 50))
+    assert verdict(c, {GPT_1: {10: est(0.94, 0.2)}}).word == NOT_REPRODUCED  # the mean decides
+
+
+def test_at_line_uses_the_lower_end_of_the_interval():
+    c = claim(Kind.AT_LINE, (LSTM,), level=0.5)
+    # 0.58 - 0.1 = 0.48 <= 0.5: reaches the line; 0.7 - 0.1 = 0.6 > 0.5: clear of it
+    assert verdict(c, {LSTM: {10: est(0.58)}}).word == REPRODUCED
+    assert verdict(c, {LSTM: {10: est(0.58), 20: est(0.7)}}).word == PARTLY
+    assert verdict(c, {LSTM: {10: est(0.7)}}).word == NOT_REPRODUCED
+
+
+def test_above_needs_intervals_apart():
+    c = claim(Kind.ABOVE)
+    # [0.8, 1.0] against [0.5, 0.7]: apart; [0.65, 0.85] against [0.5, 0.7]: they overlap
+    assert verdict(c, {GPT_1: {10: est(0.9)}, LSTM: {10: est(0.6)}}).word == REPRODUCED
+    overlap = {GPT_1: {10: est(0.75)}, LSTM: {10: est(0.6)}}
+    assert verdict(c, overlap).word == NOT_REPRODUCED
+    # touching intervals ([0.625, 0.875] and [0.375, 0.625], exact in binary) are not apart
+    touching = {GPT_1: {10: est(0.75, 0.125)}, LSTM: {10: est(0.5, 0.125)}}
+    assert verdict(c, touching).word == NOT_REPRODUCED
+    v = verdict(c, {GPT_1: {10: est(0.9), 20: est(0.75)}, LSTM: {10: est(0.6), 20: est(0.6)}})
+    assert (v.word, v.holds, v.fails) == (PARTLY, (10,), (20,))
+
+
+def test_not_above_fails_only_where_a_is_clear_above_b():
+    c = claim(Kind.NOT_ABOVE, (GPT_2, GPT_1))
+    assert verdict(c, {GPT_2: {10: est(0.75)}, GPT_1: {10: est(0.6)}}).word == REPRODUCED
+    assert verdict(c, {GPT_2: {10: est(0.3)}, GPT_1: {10: est(0.6)}}).word == REPRODUCED
+    assert verdict(c, {GPT_2: {10: est(0.9)}, GPT_1: {10: est(0.6)}}).word == NOT_REPRODUCED
+
+
+def test_degrades_compares_the_shortest_and_longest_tested_length():
+    c = claim(Kind.DEGRADES, (LSTM, GPT_1))
+    apart = {10: est(0.9), 20: est(0.99), 50: est(0.5)}  # [0.4, 0.6] below [0.8, 1.0]
+    lower = {10: est(0.7), 50: est(0.6)}                  # lower mean, overlapping intervals
+    rises = {10: est(0.5), 50: est(0.6)}
+    assert verdict(c, {LSTM: apart, GPT_1: apart}).word == REPRODUCED
+    assert verdict(c, {LSTM: apart, GPT_1: lower}).word == PARTLY
+    assert verdict(c, {LSTM: apart, GPT_1: rises}).word == PARTLY
+    assert verdict(c, {LSTM: rises, GPT_1: rises}).word == NOT_REPRODUCED
+    assert verdict(c, {LSTM: {10: est(0.9)}, GPT_1: {10: est(0.9)}}).word == UNTESTED
+
+
+def test_range_outside_the_grid_is_untested():
+    c = claim(Kind.AT_LINE, (LSTM,), level=0.5, lengths=(250, None))
+    v = verdict(c, {LSTM: {10: est(0.9), 50: est(0.9)}})
+    assert v.word == UNTESTED and "T = 10, T = 50" in v.ours
+    # only the lengths inside the range are judged
+    c = claim(Kind.AT_LEAST, (GPT_1,), level=0.95, lengths=(20, 100))
+    v = verdict(c, {GPT_1: {10: est(0.1), 50: est(1.0), 200: est(0.1)}})
+    assert (v.word, v.holds, v.fails) == (REPRODUCED, (50,), ())
+
+
+def test_a_length_needs_two_seeds_of_every_arm():
+    c = claim(Kind.ABOVE)
+    assert verdict(c, {GPT_1: {10: est(0.9, 0.0, n=1)}, LSTM: {10: est(0.1)}}).word == UNTESTED
+    # a length where only one arm was run is not tested either
+    v = verdict(c, {GPT_1: {10: est(0.9), 20: est(0.9)}, LSTM: {10: est(0.9)}})
+    assert (v.word, v.holds, v.fails) == (NOT_REPRODUCED, (), (10,))
+
+
+def test_tasks_as_points():
+    c = claim(Kind.ABOVE, (LSTM, GPT_1), task="Pendulum-P")
+    e = {LSTM: {"Pendulum-P": est(-700.0, 50.0), "Pendulum-V": est(-2000.0, 50.0)},
+         GPT_1: {"Pendulum-P": est(-1200.0, 200.0), "Pendulum-V": est(-1000.0, 50.0)}}
+    v = verdict(c, e)
+    assert (v.word, v.holds) == (REPRODUCED, ("Pendulum-P",))
+    assert verdict(claim(Kind.ABOVE, (LSTM, GPT_1), task="Hopper-P"), e).word == UNTESTED
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_nan_estimates_are_refused(bad):
+    with pytest.raises(ValueError, match="finite"):
+        Estimate(bad, 0.1, 5)
+    with pytest.raises(ValueError, match="finite"):
+        Estimate(0.5, bad, 5)
+
+
+def test_empty_results_are_refused():
+    c = claim(Kind.ABOVE)
+    with pytest.raises(ValueError, match="no results to judge"):
+        verdict(c, {})
+    with pytest.raises(ValueError, match="no results to judge"):
+        verdict(c, {GPT_1: {}, LSTM: {}})
+    with pytest.raises(ValueError, match="no results for LSTM"):
+        verdict(c, {GPT_1: {10: est(0.9)}})
+
+
+def test_malformed_claims_are_refused():
+    with pytest.raises(ValueError, match="two arms"):
+        claim(Kind.ABOVE, (GPT_1,))
+    with pytest.raises(ValueError, match="level"):
+        claim(Kind.AT_LEAST, (GPT_1,))
+    with pytest.raises(ValueError, match="level"):
+        claim(Kind.ABOVE, level=0.5)
+
+
+def test_table_text_carries_numbers_verdicts_and_rules():
+    c = claim(Kind.AT_LEAST, (GPT_1,), level=0.95)
+    table = ClaimTable([verdict(c, {GPT_1: {10: est(1.0, 0.0), 20: est(0.78, 0.27)}})])
+    text, page = repr(table), table._repr_html_()
+    for part in ("1.00 ± 0.00 at T = 10", "0.78 ± 0.27 at T = 20", PARTLY, "at least:"):
+        assert part in text and part in page
+    assert " ".join(RULES[Kind.AT_LEAST].split()[:4]) in text
+
+
+def test_every_claim_is_well_formed():
+    for c in CLAIMS:
+        assert c.statement and c.paper and c.kind in RULES
