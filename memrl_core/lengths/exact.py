@@ -25,136 +25,42 @@ give the paper's T-Maze values (Sec. 3.2).
 
 Cost: the tree has up to ``sum_t (A * Ob)^(t - 1)`` nodes; past ``max_histories`` a
 :class:`ModelTooLargeError` points to :mod:`memrl_core.lengths.scalable`.
+
+The result objects live in :mod:`memrl_core.lengths.results`, the tolerances and the tie-breaks
+between optimal actions, which the scalable method shares, in :mod:`memrl_core.lengths.ties`.
 """
 
 from __future__ import annotations
 
 import itertools
 import weakref
-from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from memrl_core.lengths.model import History, ModelTooLargeError, TabularPOMDP, suffix
-
-Policy = Callable[[History], np.ndarray]
-"""A policy maps ``h_{1:t}`` to the probabilities ``pi(a_t | h_{1:t})`` of the ``A`` actions."""
+from memrl_core.lengths.results import (
+    CreditResult,
+    CreditWitness,
+    LengthReport,
+    MemoryResult,
+    MemoryWitness,
+    Policy,
+)
+from memrl_core.lengths.scalable import analyze_scalable
+from memrl_core.lengths.ties import (
+    TOL,
+    belief_key,
+    differing_action,
+    equivalent_actions,
+    greedy_sets,
+    same_values,
+    tie_breaks,
+)
 
 HISTORY_SETS = ("feasible", "visited")
-TOL = 1e-9  # a strict "better" must exceed this; greedy sets allow it
-VALUE_TOL = 1e-7  # two histories' rewards, laws or values closer than this are equal
 MAX_HISTORIES = 200_000
 AUTO_HISTORIES = 20_000  # analyze(method="auto") uses brute force up to this many histories
-
-
-# --------------------------------------------------------------------------- result objects
-@dataclass(frozen=True)
-class MemoryWitness:
-    """Histories with the same length-``n`` suffix (so the length exceeds ``n``) whose
-    ``quantity`` differs; ``action`` is the ``a_t`` at which it differs, if any."""
-
-    quantity: str
-    n: int
-    histories: tuple[History, ...]
-    values: tuple[np.ndarray, ...]
-    action: int | None
-    model: TabularPOMDP = field(repr=False)
-
-    def __str__(self) -> str:
-        m = self.model
-        shown = f" for a_t = {m.action_name(self.action)}" if self.action is not None else ""
-        lines = [f"{self.quantity}{shown} differs between histories sharing the last "
-                 f"{self.n} observation(s) h_(t-{self.n}+1:t):"]
-        for h, v in zip(self.histories, self.values, strict=True):
-            shown = np.round(np.asarray(v, dtype=float), 4).tolist()
-            lines.append(f"  h = {m.describe_history(h)}  ->  {shown}")
-        return "\n".join(lines)
-
-
-@dataclass(frozen=True)
-class MemoryResult:
-    """A memory length (Defs. 1, 2, 4, 5) and its witness (``None`` when the length is 0)."""
-
-    length: int
-    quantity: str
-    witness: MemoryWitness | None
-
-    def __int__(self) -> int:
-        return self.length
-
-    def __str__(self) -> str:
-        why = f"\n{self.witness}" if self.witness is not None else " (depends on t alone)"
-        return f"{self.quantity} memory length = {self.length}{why}"
-
-
-@dataclass(frozen=True)
-class CreditWitness:
-    """The history where ``c(h; pi)`` is attained, its greedy set ``A*`` and the rows
-    ``G^pi_{n-1}(h, a)`` and ``G^pi_n(h, a)`` (all actions) that decide ``n``."""
-
-    history: History
-    n: int
-    greedy: tuple[int, ...]
-    returns: dict[int, np.ndarray]
-    model: TabularPOMDP = field(repr=False)
-
-    def __str__(self) -> str:
-        m = self.model
-        greedy = "{" + ", ".join(m.action_name(a) for a in self.greedy) + "}"
-        lines = [f"at h = {m.describe_history(self.history)}: greedy A* = {greedy}, "
-                 f"c(h; pi) = {self.n}"]
-        for k, row in sorted(self.returns.items()):
-            cells = ", ".join(f"{m.action_name(a)}: {v:+.4f}" for a, v in enumerate(row))
-            lines.append(f"  G_{k}(h, a) = {cells}")
-        return "\n".join(lines)
-
-
-@dataclass(frozen=True)
-class CreditResult:
-    """``c(pi)`` or ``c^M`` (Def. 3). For ``c^M``, ``length`` is the smallest ``c(pi*)`` found
-    and ``lower_bound`` a bound valid for every optimal policy; ``exact`` says they meet."""
-
-    length: int
-    witness: CreditWitness | None
-    lower_bound: int
-    exact: bool
-    policies_searched: int = 1
-    complete_search: bool = True
-    policy: Policy | None = field(default=None, repr=False)
-
-    def __int__(self) -> int:
-        return self.length
-
-    def __str__(self) -> str:
-        head = f"credit assignment length = {self.length}"
-        if not self.exact:
-            head += f" (bounded: {self.lower_bound} <= c <= {self.length})"
-        return f"{head}\n{self.witness}" if self.witness is not None else head
-
-
-@dataclass(frozen=True)
-class LengthReport:
-    """Lengths of one task (Table 1's columns and more); ``details`` holds the results with
-    their witnesses under the field names."""
-
-    reward_memory: int
-    transition_memory: int
-    memory: int
-    policy_memory: int
-    value_memory: int
-    credit_assignment: int
-    credit_assignment_exact: bool
-    optimal_return: float
-    method: str
-    details: dict[str, MemoryResult | CreditResult] = field(repr=False)
-
-    def __str__(self) -> str:
-        c = str(self.credit_assignment) + ("" if self.credit_assignment_exact else " (bound)")
-        return (f"r^M = {self.reward_memory}, tr^M = {self.transition_memory}, "
-                f"m^M = {self.memory}, l_mem(pi*) = {self.policy_memory}, "
-                f"l_value(pi*) = {self.value_memory}, c^M = {c}, "
-                f"optimal return = {self.optimal_return:.4f} [{self.method}]")
 
 
 # --------------------------------------------------------------------------- history tree
@@ -250,17 +156,6 @@ def _enumerate(model: TabularPOMDP, max_histories: int) -> HistoryTree:
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
-
-
-def same_values(u: np.ndarray, v: np.ndarray) -> bool:
-    """Equal within ``VALUE_TOL`` entry by entry (absolute, so both methods agree)."""
-    return bool(np.all(np.abs(np.asarray(u, dtype=float) - np.asarray(v, dtype=float))
-                       <= VALUE_TOL))
-
-
-def differing_action(u: np.ndarray, v: np.ndarray) -> int:
-    """The first action ``a`` whose rows ``u[a]`` and ``v[a]`` differ."""
-    return next(a for a in range(u.shape[0]) if not same_values(u[a], v[a]))
 
 
 def _suffix_memory(
@@ -435,11 +330,6 @@ class TabularPolicy:
             raise KeyError(f"{self.name} is not defined at infeasible history {history}") from None
 
 
-def _greedy_sets(Q: np.ndarray) -> np.ndarray:
-    """Boolean ``(N, A)``: ``A*_t = argmax_a Q(h, a)`` with tolerance."""
-    return Q >= Q.max(axis=1, keepdims=True) - TOL
-
-
 def optimal_policy_memory_length(
     model: TabularPOMDP, *, same_time: bool = True, max_histories: int = MAX_HISTORIES
 ) -> tuple[MemoryResult, TabularPolicy]:
@@ -452,7 +342,7 @@ def optimal_policy_memory_length(
     for ``n - 1`` with no common greedy action.
     """
     tree = history_tree(model, max_histories)
-    greedy = _greedy_sets(_evaluate(tree, None))
+    greedy = greedy_sets(_evaluate(tree, None))
     witness = None
     for n in range(model.horizon + 1):
         common: dict[tuple, np.ndarray] = {}
@@ -481,45 +371,6 @@ def optimal_policy_memory_length(
 
 
 # --------------------------------------------------------------------------- optimal policies
-def belief_key(t: int, belief: np.ndarray) -> tuple:
-    """Hashable ``(t, b_t)`` with the belief rounded, to merge histories with equal beliefs."""
-    return (t, tuple(np.round(belief, 9).tolist()))
-
-
-def equivalent_actions(model: TabularPOMDP, t: int, belief: np.ndarray, actions) -> list[int]:
-    """One representative per class of ``actions`` that are indistinguishable from belief
-    ``b_t``: equal expected reward and (for ``t < T``) equal transition rows on its support."""
-    support = belief > TOL
-    reps: list[int] = []
-    for a in actions:
-        same = False
-        for r in reps:
-            rew = np.allclose(model.reward_table[t - 1, support, a],
-                              model.reward_table[t - 1, support, r], atol=TOL)
-            trans = t == model.horizon or np.allclose(model.P[support, a], model.P[support, r])
-            if rew and trans:
-                same = True
-                break
-        if not same:
-            reps.append(int(a))
-    return reps
-
-
-def tie_breaks(ties: dict[tuple, list[int]], order: list[tuple], total: int, max_policies: int,
-               seed: int) -> Iterator[tuple[int, ...]]:
-    """Choices at the tie points ``order``: all ``total`` combinations if at most
-    ``max_policies``, else the lowest-index one followed by random ones drawn with ``seed``."""
-    if total <= max_policies:
-        yield from itertools.product(*(ties[k] for k in order))
-        return
-    yield tuple(ties[k][0] for k in order)
-    rng = np.random.default_rng(seed)
-    sizes = np.array([len(ties[k]) for k in order])
-    for _ in range(max_policies - 1):
-        picks = (rng.random(len(order)) * sizes).astype(np.int64)
-        yield tuple(ties[k][p] for k, p in zip(order, picks.tolist(), strict=True))
-
-
 @dataclass(frozen=True)
 class OptimalPolicies:
     """Deterministic optimal policies that break ties of ``A*`` by ``(t, belief)``.
@@ -550,7 +401,7 @@ def optimal_policies(
     if max_policies < 1:
         raise ValueError(f"max_policies must be >= 1, got {max_policies}")
     tree = history_tree(model, max_histories)
-    greedy = _greedy_sets(_evaluate(tree, None))
+    greedy = greedy_sets(_evaluate(tree, None))
     keys = [belief_key(int(t), b) for t, b in zip(tree.times, tree.beliefs, strict=True)]
     points: dict[tuple, list[int]] = {}
     for i, key in enumerate(keys):
@@ -611,11 +462,11 @@ def _policy_credit(tree: HistoryTree, pi: np.ndarray) -> tuple[int, CreditWitnes
     G = _n_step_returns(tree, pi)
     best, arg = 0, 0
     for i in np.flatnonzero(_visited(tree, pi)):
-        greedy = _greedy_sets(G[i][:, -1][None])[0]
+        greedy = greedy_sets(G[i][:, -1][None])[0]
         c = history_credit_length(G[i], greedy)
         if c > best:
             best, arg = c, i
-    greedy = _greedy_sets(G[arg][:, -1][None])[0]
+    greedy = greedy_sets(G[arg][:, -1][None])[0]
     return best, _credit_witness(tree, arg, G, greedy, best)
 
 
@@ -637,7 +488,7 @@ def credit_lower_bound(tree: HistoryTree, Q: np.ndarray) -> int:
     ``max_{a'} Gmin_n(h, a')``; the first such ``n`` bounds ``c(h; pi*)`` from below.
     """
     T, gamma, A = tree.model.horizon, tree.model.gamma, tree.model.num_actions
-    greedy = _greedy_sets(Q)
+    greedy = greedy_sets(Q)
     hi: list[np.ndarray] = [np.empty(0)] * len(tree.histories)
     lo: list[np.ndarray] = [np.empty(0)] * len(tree.histories)
     for level in reversed(tree.levels):
@@ -713,16 +564,12 @@ def analyze(model: TabularPOMDP, *, method: str = "auto", max_policies: int = 25
     """
     _check_choice("method", method, ("auto", "exact", "scalable"))
     if method == "scalable":
-        from memrl_core.lengths.scalable import analyze_scalable
-
         return analyze_scalable(model, max_policies=max_policies, **readings)
     try:
         tree = history_tree(model, MAX_HISTORIES if method == "exact" else AUTO_HISTORIES)
     except ModelTooLargeError:
         if method == "exact":
             raise
-        from memrl_core.lengths.scalable import analyze_scalable
-
         return analyze_scalable(model, max_policies=max_policies, **readings)
     same_time = bool(readings.get("same_time", True))
     reward = reward_memory_length(model, same_time=same_time)

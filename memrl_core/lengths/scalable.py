@@ -32,20 +32,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from memrl_core.lengths.exact import (
-    TOL,
-    VALUE_TOL,
+from memrl_core.lengths.model import History, ModelTooLargeError, TabularPOMDP
+from memrl_core.lengths.results import (
     CreditResult,
     CreditWitness,
     LengthReport,
     MemoryResult,
     MemoryWitness,
+)
+from memrl_core.lengths.ties import (
+    TOL,
+    VALUE_TOL,
     belief_key,
     differing_action,
     equivalent_actions,
+    greedy_sets,
     tie_breaks,
 )
-from memrl_core.lengths.model import History, ModelTooLargeError, TabularPOMDP
 
 MAX_NODES = 2_000_000
 MAX_PAIRS = 30_000_000
@@ -167,10 +170,6 @@ def optimal_q(graph: BeliefGraph) -> list[np.ndarray]:
         Q[t - 1] = graph.rewards[t - 1] + gamma * np.einsum("bao,bao->ba",
                                                             graph.obs_probs[t - 1], v)
     return Q
-
-
-def _greedy(Q: np.ndarray) -> np.ndarray:
-    return Q >= Q.max(axis=1, keepdims=True) - TOL
 
 
 # --------------------------------------------------------------------------- pair sweep
@@ -325,7 +324,7 @@ def _credit_of_policy(graph, Q, action) -> tuple[int, CreditWitness]:
     """``c(pi)`` of the deterministic policy ``action[t - 1][node]`` (Def. 3.B) by computing
     ``G^pi_n`` for ``n = 1, 2, ...`` on the whole graph, one sweep per ``n``."""
     T, gamma = graph.model.horizon, graph.model.gamma
-    greedy = [_greedy(q) for q in Q]
+    greedy = [greedy_sets(q) for q in Q]
     visited = _policy_visits(graph, action)
     open_ = [v & ~g.all(axis=1) for v, g in zip(visited, greedy, strict=True)]
     best, where = 1, None
@@ -369,7 +368,7 @@ def _credit_of_policy(graph, Q, action) -> tuple[int, CreditWitness]:
 def _credit_lower_bound(graph: BeliefGraph, Q: list[np.ndarray]) -> int:
     """The bound of :func:`memrl_core.lengths.exact.credit_lower_bound` on the belief graph."""
     T, gamma = graph.model.horizon, graph.model.gamma
-    greedy = [_greedy(q) for q in Q]
+    greedy = [greedy_sets(q) for q in Q]
     always = [np.zeros(len(x), dtype=bool) for x in graph.last_obs]
     always[0][:] = True
     for t in range(1, T):
@@ -427,7 +426,7 @@ def task_credit_assignment_length(
     valid for all optimal policies."""
     graph = belief_graph(model) if graph is None else graph
     Q = optimal_q(graph) if Q is None else Q
-    greedy = [_greedy(q) for q in Q]
+    greedy = [greedy_sets(q) for q in Q]
     keys = [[belief_key(t, _dense(model, b)) for b in level]
             for t, level in enumerate(graph.beliefs, start=1)]
     points: dict[tuple, list[int]] = {}
@@ -473,7 +472,7 @@ def analyze_scalable(
     max_nodes: int = MAX_NODES,
     max_pairs: int = MAX_PAIRS,
 ) -> LengthReport:
-    """The :class:`~memrl_core.lengths.exact.LengthReport` of ``model`` by belief merging.
+    """The :class:`~memrl_core.lengths.results.LengthReport` of ``model`` by belief merging.
 
     ``policy_memory`` is the smallest ``n`` such that no two histories sharing the last ``n``
     observations have disjoint greedy sets; this equals ``min l_mem(pi*)`` of the brute force
@@ -485,7 +484,7 @@ def analyze_scalable(
     Q = optimal_q(graph)
     sweep = _pairs(graph, max_pairs)
     T = model.horizon
-    greedy = [_greedy(q) for q in Q]
+    greedy = [greedy_sets(q) for q in Q]
     reward = _suffix_memory(graph, sweep, graph.rewards, _differ, T, "expected reward", True)
     t_obs = T if include_final_observation else T - 1
     transition = _suffix_memory(graph, sweep, graph.obs_probs, _differ, t_obs,

@@ -1,0 +1,131 @@
+"""The results that the length calculators return, brute force and belief merging alike.
+
+* :class:`MemoryResult`: a memory length (Defs. 1, 2, 4, 5) with its :class:`MemoryWitness`,
+  two histories that share a suffix one step too short and disagree;
+* :class:`CreditResult`: a credit-assignment length (Def. 3) with its :class:`CreditWitness`,
+  the history where it is attained, and for ``c^M`` the bound that holds for every optimal policy;
+* :class:`LengthReport`: every length of one task, as :func:`memrl_core.lengths.analyze`
+  returns it.
+
+Each prints as a short explanation (``print(result)``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from memrl_core.lengths.model import History, TabularPOMDP
+
+Policy = Callable[[History], np.ndarray]
+"""A policy maps ``h_{1:t}`` to the probabilities ``pi(a_t | h_{1:t})`` of the ``A`` actions."""
+
+
+@dataclass(frozen=True)
+class MemoryWitness:
+    """Histories with the same length-``n`` suffix (so the length exceeds ``n``) whose
+    ``quantity`` differs; ``action`` is the ``a_t`` at which it differs, if any."""
+
+    quantity: str
+    n: int
+    histories: tuple[History, ...]
+    values: tuple[np.ndarray, ...]
+    action: int | None
+    model: TabularPOMDP = field(repr=False)
+
+    def __str__(self) -> str:
+        m = self.model
+        shown = f" for a_t = {m.action_name(self.action)}" if self.action is not None else ""
+        lines = [f"{self.quantity}{shown} differs between histories sharing the last "
+                 f"{self.n} observation(s) h_(t-{self.n}+1:t):"]
+        for h, v in zip(self.histories, self.values, strict=True):
+            shown = np.round(np.asarray(v, dtype=float), 4).tolist()
+            lines.append(f"  h = {m.describe_history(h)}  ->  {shown}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class MemoryResult:
+    """A memory length (Defs. 1, 2, 4, 5) and its witness (``None`` when the length is 0)."""
+
+    length: int
+    quantity: str
+    witness: MemoryWitness | None
+
+    def __int__(self) -> int:
+        return self.length
+
+    def __str__(self) -> str:
+        why = f"\n{self.witness}" if self.witness is not None else " (depends on t alone)"
+        return f"{self.quantity} memory length = {self.length}{why}"
+
+
+@dataclass(frozen=True)
+class CreditWitness:
+    """The history where ``c(h; pi)`` is attained, its greedy set ``A*`` and the rows
+    ``G^pi_{n-1}(h, a)`` and ``G^pi_n(h, a)`` (all actions) that decide ``n``."""
+
+    history: History
+    n: int
+    greedy: tuple[int, ...]
+    returns: dict[int, np.ndarray]
+    model: TabularPOMDP = field(repr=False)
+
+    def __str__(self) -> str:
+        m = self.model
+        greedy = "{" + ", ".join(m.action_name(a) for a in self.greedy) + "}"
+        lines = [f"at h = {m.describe_history(self.history)}: greedy A* = {greedy}, "
+                 f"c(h; pi) = {self.n}"]
+        for k, row in sorted(self.returns.items()):
+            cells = ", ".join(f"{m.action_name(a)}: {v:+.4f}" for a, v in enumerate(row))
+            lines.append(f"  G_{k}(h, a) = {cells}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class CreditResult:
+    """``c(pi)`` or ``c^M`` (Def. 3). For ``c^M``, ``length`` is the smallest ``c(pi*)`` found
+    and ``lower_bound`` a bound valid for every optimal policy; ``exact`` says they meet."""
+
+    length: int
+    witness: CreditWitness | None
+    lower_bound: int
+    exact: bool
+    policies_searched: int = 1
+    complete_search: bool = True
+    policy: Policy | None = field(default=None, repr=False)
+
+    def __int__(self) -> int:
+        return self.length
+
+    def __str__(self) -> str:
+        head = f"credit assignment length = {self.length}"
+        if not self.exact:
+            head += f" (bounded: {self.lower_bound} <= c <= {self.length})"
+        return f"{head}\n{self.witness}" if self.witness is not None else head
+
+
+@dataclass(frozen=True)
+class LengthReport:
+    """Lengths of one task (Table 1's columns and more); ``details`` holds the results with
+    their witnesses under the field names."""
+
+    reward_memory: int
+    transition_memory: int
+    memory: int
+    policy_memory: int
+    value_memory: int
+    credit_assignment: int
+    credit_assignment_exact: bool
+    optimal_return: float
+    method: str
+    details: dict[str, MemoryResult | CreditResult] = field(repr=False)
+
+    def __str__(self) -> str:
+        c = str(self.credit_assignment) + ("" if self.credit_assignment_exact else " (bound)")
+        return (f"r^M = {self.reward_memory}, tr^M = {self.transition_memory}, "
+                f"m^M = {self.memory}, l_mem(pi*) = {self.policy_memory}, "
+                f"l_value(pi*) = {self.value_memory}, c^M = {c}, "
+                f"optimal return = {self.optimal_return:.4f} [{self.method}]")

@@ -1,0 +1,77 @@
+"""When two numbers count as equal, and the ties between actions that follow, for both
+calculators (:mod:`memrl_core.lengths.exact` and :mod:`memrl_core.lengths.scalable`).
+
+* the tolerances: ``TOL`` for "strictly better" and for probabilities that count as zero,
+  ``VALUE_TOL`` for two rewards, laws or values that count as equal;
+* :func:`same_values` and :func:`differing_action` compare rows of values;
+* :func:`greedy_sets`: the greedy actions ``A*`` of each row of ``Q``;
+* :func:`belief_key`, :func:`equivalent_actions` and :func:`tie_breaks` enumerate the
+  deterministic optimal policies: one per way of breaking the ties of ``A*`` by ``(t, b_t)``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
+
+import numpy as np
+
+from memrl_core.lengths.model import TabularPOMDP
+
+TOL = 1e-9  # a strict "better" must exceed this; greedy sets allow it
+VALUE_TOL = 1e-7  # two histories' rewards, laws or values closer than this are equal
+
+
+def same_values(u: np.ndarray, v: np.ndarray) -> bool:
+    """Equal within ``VALUE_TOL`` entry by entry (absolute, so both methods agree)."""
+    return bool(np.all(np.abs(np.asarray(u, dtype=float) - np.asarray(v, dtype=float))
+                       <= VALUE_TOL))
+
+
+def differing_action(u: np.ndarray, v: np.ndarray) -> int:
+    """The first action ``a`` whose rows ``u[a]`` and ``v[a]`` differ."""
+    return next(a for a in range(u.shape[0]) if not same_values(u[a], v[a]))
+
+
+def greedy_sets(Q: np.ndarray) -> np.ndarray:
+    """Boolean ``(N, A)``: ``A*_t = argmax_a Q(h, a)`` with tolerance."""
+    return Q >= Q.max(axis=1, keepdims=True) - TOL
+
+
+def belief_key(t: int, belief: np.ndarray) -> tuple:
+    """Hashable ``(t, b_t)`` with the belief rounded, to merge histories with equal beliefs."""
+    return (t, tuple(np.round(belief, 9).tolist()))
+
+
+def equivalent_actions(model: TabularPOMDP, t: int, belief: np.ndarray, actions) -> list[int]:
+    """One representative per class of ``actions`` that are indistinguishable from belief
+    ``b_t``: equal expected reward and (for ``t < T``) equal transition rows on its support."""
+    support = belief > TOL
+    reps: list[int] = []
+    for a in actions:
+        same = False
+        for r in reps:
+            rew = np.allclose(model.reward_table[t - 1, support, a],
+                              model.reward_table[t - 1, support, r], atol=TOL)
+            trans = t == model.horizon or np.allclose(model.P[support, a], model.P[support, r])
+            if rew and trans:
+                same = True
+                break
+        if not same:
+            reps.append(int(a))
+    return reps
+
+
+def tie_breaks(ties: dict[tuple, list[int]], order: list[tuple], total: int, max_policies: int,
+               seed: int) -> Iterator[tuple[int, ...]]:
+    """Choices at the tie points ``order``: all ``total`` combinations if at most
+    ``max_policies``, else the lowest-index one followed by random ones drawn with ``seed``."""
+    if total <= max_policies:
+        yield from itertools.product(*(ties[k] for k in order))
+        return
+    yield tuple(ties[k][0] for k in order)
+    rng = np.random.default_rng(seed)
+    sizes = np.array([len(ties[k]) for k in order])
+    for _ in range(max_policies - 1):
+        picks = (rng.random(len(order)) * sizes).astype(np.int64)
+        yield tuple(ties[k][p] for k, p in zip(order, picks.tolist(), strict=True))
