@@ -23,7 +23,7 @@ def r_len(model: TabularPOMDP) -> int:
     return reward_memory_length(model).length
 
 
-def p_len(model: TabularPOMDP) -> int:
+def tr_len(model: TabularPOMDP) -> int:
     return transition_memory_length(model).length
 
 
@@ -165,22 +165,22 @@ def test_delayed_rewards_reward_memory_is_n(n: int, seed: int):
     """Example 6: r_t = r'(o_{t-n+1}, a_{t-n+1}). The suffix h_{t-n+1:t} with a_t holds
     o_{t-n+1} and a_{t-n+1}, so r^M <= n; h_{t-n+2:t} misses them and r' is drawn at random,
     so two histories differing only there differ in reward: r^M = n. Transitions are
-    Markovian: p^M <= 1. At t = 1 every G_k with k < n is 0 (no reward before step n), so the
+    Markovian: tr^M <= 1. At t = 1 every G_k with k < n is 0 (no reward before step n), so the
     unique greedy first action needs k >= n: c^M >= n."""
     model = tasks.delayed_rewards(n, 2, 2, T=n + 1, seed=seed)
     assert r_len(model) == n
-    assert p_len(model) <= 1
+    assert tr_len(model) <= 1
     assert c_len(model) >= n
 
 
 @pytest.mark.parametrize("n", [0, 1, 2])
 def test_delayed_execution_reward_memory_is_n_plus_1(n: int):
     """Example 7: r_t = r'(o_t, a_{t-n}). h_{t-n+1:t} holds the actions a_{t-n+1..t-1}, not
-    a_{t-n}: the suffix must start one step earlier, h_{t-n:t}, so r^M = p^M = n + 1 (the paper
+    a_{t-n}: the suffix must start one step earlier, h_{t-n:t}, so r^M = tr^M = n + 1 (the paper
     writes n; n = 0 is an MDP, whose lengths are 1)."""
     model = tasks.delayed_execution(n, 2, 2, T=n + 2, seed=3)
     assert r_len(model) == n + 1
-    assert p_len(model) == n + 1
+    assert tr_len(model) == n + 1
 
 
 @pytest.mark.parametrize("n", [1, 2])
@@ -189,28 +189,28 @@ def test_n_order_mdp_lengths_are_n(n: int):
     observations (and a_t), so both need exactly h_{t-n+1:t} once t >= n."""
     model = tasks.n_order_mdp(n, 2, 2, T=n + 1, seed=0)
     assert r_len(model) == n
-    assert p_len(model) == n
+    assert tr_len(model) == n
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_random_mdp_lengths_are_at_most_one(seed: int):
+def test_dirichlet_mdp_lengths_are_at_most_one(seed: int):
     """Footnote to Thm. 1: in an MDP o_t = s_t, so reward, transition and hence optimal policy
     memory lengths are at most 1."""
-    model = tasks.random_mdp(3, 2, T=3, seed=seed)
-    assert r_len(model) <= 1 and p_len(model) <= 1
+    model = tasks.dirichlet_mdp(3, 2, T=3, seed=seed)
+    assert r_len(model) <= 1 and tr_len(model) <= 1
     assert optimal_policy_memory_length(model)[0].length <= 1
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_decomposed_episodic_reward(seed: int):
     """Example 5: R_T = sum_t r'(o_t, a_t) contains r'(o_1, a_1), which no suffix shorter than
-    the whole history holds: r^M = T. Transitions are Markovian: p^M <= 1. Every reward before
+    the whole history holds: r^M = T. Transitions are Markovian: tr^M <= 1. Every reward before
     T is 0, so G_n(h_1, a) = 0 for n < T and the (generically unique) greedy a_1 needs n = T:
     c^M = T. The optimal policy is Markovian (the paper's proof): l_mem(pi*) <= 1."""
     T = 3
     model = tasks.decomposed_episodic_reward(2, 2, T, seed=seed)
     assert r_len(model) == T
-    assert p_len(model) <= 1
+    assert tr_len(model) <= 1
     assert c_len(model) == T
     assert optimal_policy_memory_length(model)[0].length <= 1
 
@@ -271,11 +271,11 @@ def test_heaven_hell_lengths(D: int):
 
 @pytest.mark.parametrize("T", [3, 4])
 def test_umbrella_length(T: int):
-    """bsuite Umbrella Length is an MDP (need and has are observed): r^M, p^M <= 1. The
+    """bsuite Umbrella Length is an MDP (need and has are observed): r^M, tr^M <= 1. The
     intermediate rewards are +-1 coins with mean 0, whatever the agent does, so the first
     action's effect shows only in r_T: c^M = T."""
     model = tasks.umbrella_length(T)
-    assert r_len(model) <= 1 and p_len(model) <= 1
+    assert r_len(model) <= 1 and tr_len(model) <= 1
     assert c_len(model) == T
 
 
@@ -283,10 +283,10 @@ def test_umbrella_length(T: int):
 def test_bsuite_memory_length(T: int):
     """bsuite Memory Length: r_T = +-1 by whether a_T equals the context bit of o_1: r^M = T.
     The observations (time, context, query) do not depend on the past at a fixed t: with
-    histories compared at equal t, p^M = 0. Only a_T is rewarded, at once: c^M = 1."""
+    histories compared at equal t, tr^M = 0. Only a_T is rewarded, at once: c^M = 1."""
     model = tasks.memory_length(T)
     assert r_len(model) == T
-    assert p_len(model) == 0
+    assert tr_len(model) == 0
     assert c_len(model) == 1
 
 
@@ -354,46 +354,3 @@ def test_minigrid_memory_credit_is_the_path():
     0.5 (1 - 0.9 * 2/6) = 0.35, so R leads at n = 2, 3 and L first wins at n = 4: c^M = L + 2."""
     model = tasks.minigrid_memory(2, 6)
     assert c_len(model) == 4
-
-
-# ------------------------------------------------------------------ the computed tables
-
-
-def test_paper_bounds_read_the_printed_entries():
-    assert tasks.paper_bounds("T", 9) == (9, 9)
-    assert tasks.paper_bounds("2", 9) == (2, 2)
-    assert tasks.paper_bounds("<= 51", 9) == (0, 51)
-    assert tasks.paper_bounds(">= 464", 9) == (464, None)
-    assert tasks.paper_bounds("[n,T]", 9, n=2) == (2, 9)
-    assert tasks.paper_bounds("long", 9) is None
-    assert tasks.agrees(8, "T", 9) is False
-    assert tasks.agrees(2, "<= 18", 600) is True
-    assert tasks.agrees(3, "short", 9) is None
-    with pytest.raises(ValueError, match="needs n"):
-        tasks.paper_bounds("n", 5)
-
-
-def test_compute_table1_rows():
-    """At T = 5: the Passive T-Maze gives Example 1's (T, T, 1), all inside the paper's entries;
-    Bakker's T-Maze gives c^M = T - 1 = 4 (derived above), outside the paper's "T"; rows without
-    a model, or below their smallest T (MiniGrid needs 6), carry no report."""
-    rows = {r.entry.name: r for r in tasks.compute_table1([5])[5]}
-    passive = rows["Passive T-Maze (ours)"].report
-    assert (passive.policy_memory, passive.memory, passive.credit_assignment) == (5, 5, 1)
-    assert rows["Passive T-Maze (ours)"].checks() == {
-        "policy_memory": True, "memory": True, "credit": True}
-    assert rows["Ballet"].report is None and rows["17x17 MiniGrid-Memory"].report is None
-    bakker = rows["T-Maze (Bakker)"]
-    assert bakker.report.credit_assignment == 4 and bakker.checks()["credit"] is False
-    assert "T -> 4 !" in tasks.table1_text(list(rows.values()))
-    assert "hand estimate" in tasks.table1_html(list(rows.values()))
-
-
-def test_compute_abstract_rows():
-    """Delayed execution of n = 1 step needs r^M = n + 1 = 2 (derived above), outside the
-    paper's "n"; a delayed reward of n = 1 step is an MDP's reward, r^M = 1."""
-    rows = {(r.problem.name, r.n): r for r in tasks.compute_abstract(3, [1], [0])}
-    assert rows["Delayed execution of n steps", 1].values["reward_memory"] == (2,)
-    assert rows["Delayed rewards of n steps", 1].values["reward_memory"] == (1,)
-    text = tasks.abstract_text(list(rows.values()))
-    assert "n -> 2 !" in text

@@ -3,20 +3,20 @@
 * :mod:`~memrl_core.lengths.model`: :class:`TabularPOMDP`, histories and their suffixes.
 * :mod:`~memrl_core.lengths.exact`: the definitions by brute force over histories, with witnesses.
 * :mod:`~memrl_core.lengths.scalable`: the same lengths by merging histories with equal beliefs.
+* :mod:`~memrl_core.lengths.results`: the result objects both return;
+  :mod:`~memrl_core.lengths.ties`: the tolerances and tie-breaks they share.
 * :mod:`~memrl_core.lengths.estimate`: sampled estimates for black-box Gymnasium environments.
+* :mod:`~memrl_core.lengths.tasks`: the tasks of Table 1 and Appendix B as finite models, with
+  the paper's estimates; :mod:`~memrl_core.lengths.table1`: our lengths beside them.
+* :mod:`~memrl_core.lengths.occlusion`: a sampled check of the -P / -V occlusion tasks' memory
+  (how much of the hidden half of the state the last ``k`` steps recover).
 
 Every length function returns a result object whose ``.length`` is the integer of the paper and
 whose ``.witness`` shows why it is not shorter (print it).
 """
 
 from memrl_core.lengths.exact import (
-    CreditResult,
-    CreditWitness,
-    LengthReport,
-    MemoryResult,
-    MemoryWitness,
     OptimalPolicies,
-    Policy,
     TabularPolicy,
     analyze,
     credit_assignment_length,
@@ -39,6 +39,14 @@ from memrl_core.lengths.model import (
     delayed_choice_mdp,
     random_pomdp,
     suffix,
+)
+from memrl_core.lengths.results import (
+    CreditResult,
+    CreditWitness,
+    LengthReport,
+    MemoryResult,
+    MemoryWitness,
+    Policy,
 )
 
 __all__ = [
@@ -70,4 +78,4 @@ __all__ = [
     "transition_memory_length",
     "value_memory_length",
 ]
-from memrl_core.lengths import tasks  # noqa: E402, F401 (the Table 1 catalogue of task models)
+from memrl_core.lengths import table1, tasks  # noqa: E402, F401 (Table 1: its tasks, computed)

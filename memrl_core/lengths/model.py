@@ -248,7 +248,10 @@ def random_pomdp(
 ) -> TabularPOMDP:
     """A random small POMDP for checking theorems: sparse random ``P`` and ``O`` rows (each
     entry kept with probability 1/2, at least one per row), rewards in ``{-1, -0.5, ..., 1}``
-    (so that ties between actions happen), and a random ``b0``; reproducible from ``seed``."""
+    (so that ties between actions happen), and a random ``b0``; reproducible from ``seed``.
+
+    Appendix B's random MDPs and POMDPs, with dense Dirichlet rows (ties are rare), are
+    :func:`memrl_core.lengths.tasks.dirichlet_mdp` and its ``dirichlet_pomdp``."""
     for name, value in (("num_states", num_states), ("num_actions", num_actions),
                         ("num_obs", num_obs), ("horizon", horizon)):
         if value < 1:

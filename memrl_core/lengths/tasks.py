@@ -1,7 +1,7 @@
 """The tasks of Table 1 and Appendix B as small finite POMDPs (Ni et al. 2023, Sec. 3.1, App. B).
 
 Table 1 of the paper estimates *by hand* the policy memory length ``l_mem(pi*)``, the memory
-length ``m^M = max(r^M, p^M)`` (Thm. 1) and the credit-assignment length ``c^M`` (Def. 3.B) of
+length ``m^M = max(r^M, tr^M)`` (Thm. 1) and the credit-assignment length ``c^M`` (Def. 3.B) of
 about thirty tasks; Appendix B does the same for abstract problem classes. This module gives a
 small, configurable :class:`~memrl_core.lengths.model.TabularPOMDP` for every row that has a
 finite model, so the lengths can be *computed* from the definitions instead:
@@ -13,8 +13,8 @@ finite model, so the lengths can be *computed* from the definitions instead:
   :func:`passive_visual_match`;
 * credit-assignment tasks: :func:`umbrella_length` (bsuite), :func:`key_to_door`,
   :func:`delayed_catch`;
-* abstract problems of Appendix B, generated from a seed: :func:`random_mdp`,
-  :func:`random_pomdp`, :func:`n_order_mdp` (Example 3), :func:`episodic_reward` (Example 4),
+* abstract problems of Appendix B, generated from a seed: :func:`dirichlet_mdp`,
+  :func:`dirichlet_pomdp`, :func:`n_order_mdp` (Example 3), :func:`episodic_reward` (Example 4),
   :func:`decomposed_episodic_reward` (Example 5), :func:`delayed_rewards` (Example 6),
   :func:`delayed_execution` (Example 7), :func:`delayed_observation` (Example 8).
 
@@ -22,6 +22,7 @@ finite model, so the lengths can be *computed* from the definitions instead:
 (``T``, ``l_mem(pi*)``, ``m^M``, ``c^M`` as the paper prints them) and, where there is one, a
 builder of the model at a horizon ``T`` (rows without a finite model keep the paper's hand
 estimate and say why). :data:`ABSTRACT_PROBLEMS` does the same for Appendix B's table.
+:mod:`memrl_core.lengths.table1` computes our lengths of both tables beside the paper's.
 
 Conventions. Time runs ``t = 1 .. T``: the agent sees ``o_t``, takes ``a_t``, gets ``r_t`` and
 ``o_{t+1}``. A model's hidden state carries what the task needs (a step counter where the
@@ -42,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from memrl_core.lengths.exact import LengthReport, analyze
+from memrl_core.envs.three_phase import check_int
 from memrl_core.lengths.model import TabularPOMDP
 
 State = Hashable
@@ -52,16 +53,6 @@ Distribution = Mapping[Hashable, float]
 # --------------------------------------------------------------------------------------------
 # Tabulating a task given as step / observe / reward functions
 # --------------------------------------------------------------------------------------------
-
-
-def _check_int(name: str, value: object, lo: int, hi: int | None = None) -> int:
-    """Return ``value`` as an ``int`` in ``[lo, hi]`` or raise an error that names it."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise TypeError(f"{name} must be an integer >= {lo}, got {value!r}")
-    if value < lo or (hi is not None and value > hi):
-        allowed = f">= {lo}" if hi is None else f"in {lo}..{hi}"
-        raise ValueError(f"{name} must be an integer {allowed}, got {name}={value}")
-    return int(value)
 
 
 def _timed_reward(R: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -305,7 +296,7 @@ def passive_tmaze(T: int) -> TabularPOMDP:
     of length ``L = T - 1`` to ``J``. Hidden state ``(x, y, G)``, 6 observations
     (:data:`TMAZE_OBS_NAMES`), actions L, R, U, D. Paper: ``l_mem(pi*) = m^M = T``, ``c^M = 1``.
     """
-    return _tmaze(_check_int("T", T, 2), 0)
+    return _tmaze(check_int("T", T, 2), 0)
 
 
 def active_tmaze(T: int) -> TabularPOMDP:
@@ -315,7 +306,7 @@ def active_tmaze(T: int) -> TabularPOMDP:
     (rewardless) step left is what the final reward credits. Paper: ``l_mem(pi*) = m^M = T``,
     ``c^M = T``.
     """
-    return _tmaze(_check_int("T", T, 4), 1)
+    return _tmaze(check_int("T", T, 4), 1)
 
 
 def bakker_tmaze(T: int) -> TabularPOMDP:
@@ -328,7 +319,7 @@ def bakker_tmaze(T: int) -> TabularPOMDP:
     ``r_T = 1(o_{T+1} = G)``. A step left at ``x >= 1`` makes the goal unreachable in time, but
     only the final reward tells, ``T - 1`` steps later. Paper: ``l_mem(pi*) = m^M = c^M = T``.
     """
-    T = _check_int("T", T, 2)
+    T = check_int("T", T, 2)
     L = T - 1
     P, O, b0, xy, nxt, names = _tmaze_arrays(L, _tmaze_moves(L), start=0)  # noqa: E741 (the paper's O)
     stays = (nxt == xy[:, :, None]).all(axis=0)
@@ -349,8 +340,8 @@ def tmaze_long(T: int, noise: int = 1) -> TabularPOMDP:
     ``G`` at step ``T``, else 0. ``noise >= 2`` appends a uniform noise symbol out of ``noise`` to
     every observation (TMaze Long Noise). Paper: ``l_mem(pi*) = m^M = T``, ``c^M = 1``.
     """
-    T = _check_int("T", T, 2)
-    noise = _check_int("noise", noise, 1)
+    T = check_int("T", T, 2)
+    noise = check_int("noise", noise, 1)
     L = T - 1
 
     def step(s: State, a: int) -> Distribution:
@@ -396,8 +387,8 @@ def memory_length(T: int, num_bits: int = 1) -> TabularPOMDP:
     ``r_t = 0`` before. The observations do not depend on the agent (the transition memory
     is short). Paper: ``l_mem(pi*) = m^M = T``, ``c^M = 1``.
     """
-    T = _check_int("T", T, 1)
-    num_bits = _check_int("num_bits", num_bits, 1)
+    T = check_int("T", T, 1)
+    num_bits = check_int("num_bits", num_bits, 1)
     initial = _uniform(
         [(1, c, q) for c in itertools.product((0, 1), repeat=num_bits) for q in range(num_bits)]
     )
@@ -430,7 +421,7 @@ def umbrella_length(T: int) -> TabularPOMDP:
     independent of the actions): noise for a learner, zero in expectation, so it changes no
     length. Paper: ``l_mem(pi*) = m^M = 1``, ``c^M = T``.
     """
-    T = _check_int("T", T, 1)
+    T = check_int("T", T, 1)
 
     def step(s: State, a: int) -> Distribution:
         t, need, has, _ = s
@@ -466,8 +457,8 @@ def heaven_hell(corridor: int, T: int | None = None) -> TabularPOMDP:
     episode (an absorbing, rewardless state). The shortest solution takes
     ``2 * corridor + 1`` steps, the default ``T``. Paper: ``l_mem(pi*) = m^M = c^M = T``.
     """
-    D = _check_int("corridor", corridor, 1)
-    T = 2 * D + 1 if T is None else _check_int("T", T, 2 * D + 1)
+    D = check_int("corridor", corridor, 1)
+    T = 2 * D + 1 if T is None else check_int("T", T, 2 * D + 1)
 
     def step(s: State, a: int) -> Distribution:
         if s[0] == "done":
@@ -527,8 +518,8 @@ def repeat_first(T: int, num_suits: int = 2) -> TabularPOMDP:
     card's suit, ``-1/T`` otherwise. Paper: ``l_mem(pi*) = 2`` (repeat your previous action),
     ``m^M = T``, ``c^M = 1``.
     """
-    T = _check_int("T", T, 1)
-    num_suits = _check_int("num_suits", num_suits, 2)
+    T = check_int("T", T, 1)
+    num_suits = check_int("num_suits", num_suits, 2)
     initial = {(s, s, rest): p for (s, rest), p in _draw(_deck(T + 1, num_suits)).items()}
 
     def step(s: State, a: int) -> Distribution:
@@ -557,9 +548,9 @@ def autoencode(num_cards: int, num_suits: int = 2, T: int | None = None) -> Tabu
     reward). Hidden state: the cards seen and the deck left (watch), the suits still to play
     (play). Paper: ``l_mem(pi*) = m^M = T``, ``c^M = 1``.
     """
-    n = _check_int("num_cards", num_cards, 1)
-    num_suits = _check_int("num_suits", num_suits, 2)
-    T = 2 * n if T is None else _check_int("T", T, 2 * n)
+    n = check_int("num_cards", num_cards, 1)
+    num_suits = check_int("num_suits", num_suits, 2)
+    T = 2 * n if T is None else check_int("T", T, 2 * n)
     initial = {("watch", (s,), rest): p for (s, rest), p in _draw(_deck(n + 1, num_suits)).items()}
 
     def step(s: State, a: int) -> Distribution:
@@ -608,8 +599,8 @@ def memory_cards(num_pairs: int, T: int) -> TabularPOMDP:
     of that pair, ``-1`` otherwise. Hidden state ``(layout, shown position)``. Paper:
     ``l_mem(pi*)`` and ``m^M`` long (``O(N)``), ``c^M = 1``.
     """
-    N = _check_int("num_pairs", num_pairs, 1)
-    T = _check_int("T", T, 1)
+    N = check_int("num_pairs", num_pairs, 1)
+    T = check_int("T", T, 1)
     positions = range(2 * N)
     initial = _uniform([(lay, p) for lay in _layouts(N) for p in positions])
 
@@ -641,8 +632,8 @@ def minigrid_memory(corridor: int, T: int) -> TabularPOMDP:
     ``T > 0.9 L + 3.6`` (else guessing at once is optimal). Paper: ``l_mem(pi*) <= 51``,
     ``m^M = T``, ``c^M <= 51`` for the 17x17 maze (three times its side).
     """
-    L = _check_int("corridor", corridor, 2)
-    T = _check_int("T", T, L + 2)
+    L = check_int("corridor", corridor, 2)
+    T = check_int("T", T, L + 2)
     moves = _tmaze_moves(L)
 
     def step(s: State, a: int) -> Distribution:
@@ -701,9 +692,9 @@ def passive_visual_match(
     Actions left/right. ``T = 1 + apple_steps + distance``. Paper: ``l_mem(pi*) = m^M = T``,
     ``c^M <= 18`` (the shortest path across its 7x11 grid).
     """
-    apple_steps = _check_int("apple_steps", apple_steps, 0)
-    d = _check_int("distance", distance, 1)
-    K = _check_int("num_colors", num_colors, 2)
+    apple_steps = check_int("apple_steps", apple_steps, 0)
+    d = check_int("distance", distance, 1)
+    K = check_int("num_colors", num_colors, 2)
     T = 1 + apple_steps + d
     pairs = [(c, other, target_left) for c in range(K) for other in range(K) if other != c
              for target_left in (True, False)]
@@ -759,7 +750,7 @@ def key_to_door(apple_steps: int, apple_reward: float = 0.1) -> TabularPOMDP:
     it holds the key. Actions left/right. ``T = 3 + apple_steps``. Paper: ``l_mem(pi*)`` short,
     ``m^M = c^M = T``.
     """
-    apple_steps = _check_int("apple_steps", apple_steps, 0)
+    apple_steps = check_int("apple_steps", apple_steps, 0)
     T = 3 + apple_steps
 
     def step(s: State, a: int) -> Distribution:
@@ -819,9 +810,9 @@ def delayed_catch(T: int, width: int = 3, height: int = 3) -> TabularPOMDP:
     episodic reward, Example 5). Hidden state ``(t, paddle, ball x, ball y, catches)``. Paper:
     ``l_mem(pi*) = 1``, ``m^M = c^M = T``.
     """
-    T = _check_int("T", T, 1)
-    W = _check_int("width", width, 2)
-    H = _check_int("height", height, 2)
+    T = check_int("T", T, 1)
+    W = check_int("width", width, 2)
+    H = check_int("height", height, 2)
 
     def step(s: State, a: int) -> Distribution:
         t, paddle, bx, by, caught = s
@@ -850,12 +841,13 @@ def _simplex(rng: np.random.Generator, size: int) -> np.ndarray:
 
 
 def _sizes(**sizes: int) -> dict[str, int]:
-    return {name: _check_int(name, value, 1) for name, value in sizes.items()}
+    return {name: check_int(name, value, 1) for name, value in sizes.items()}
 
 
-def random_mdp(num_states: int, num_actions: int, T: int, seed: int) -> TabularPOMDP:
-    """A random MDP (observation = state): Dirichlet rows of ``P`` and ``b0``, rewards
-    uniform in ``[0, 1]``. Appendix B: every length in ``[0, 1]``, ``c^M`` in ``[1, T]``."""
+def dirichlet_mdp(num_states: int, num_actions: int, T: int, seed: int) -> TabularPOMDP:
+    """Appendix B's MDP, drawn from ``seed`` (observation = state): Dirichlet rows of ``P``
+    and ``b0``, rewards uniform in ``[0, 1]``. Appendix B: every length in ``[0, 1]``, ``c^M``
+    in ``[1, T]``."""
     n = _sizes(num_states=num_states, num_actions=num_actions, T=T)
     S, A = n["num_states"], n["num_actions"]
     rng = np.random.default_rng(seed)
@@ -863,11 +855,14 @@ def random_mdp(num_states: int, num_actions: int, T: int, seed: int) -> TabularP
     return TabularPOMDP(P, np.eye(S), rng.uniform(size=(S, A)), _simplex(rng, S), n["T"])
 
 
-def random_pomdp(
+def dirichlet_pomdp(
     num_states: int, num_obs: int, num_actions: int, T: int, seed: int
 ) -> TabularPOMDP:
-    """A random POMDP: Dirichlet rows of ``P``, ``O`` and ``b0``, rewards uniform in ``[0, 1]``.
-    Appendix B: every length in ``[0, T]``, ``c^M`` in ``[1, T]``."""
+    """Appendix B's POMDP, drawn from ``seed``: Dirichlet rows of ``P``, ``O`` and ``b0``,
+    rewards uniform in ``[0, 1]``. Appendix B: every length in ``[0, T]``, ``c^M`` in ``[1, T]``.
+
+    Dense rows and continuous rewards make ties between actions rare; for small POMDPs that
+    tie often, to test the theorems, see :func:`memrl_core.lengths.model.random_pomdp`."""
     n = _sizes(num_states=num_states, num_obs=num_obs, num_actions=num_actions, T=T)
     S, Ob, A = n["num_states"], n["num_obs"], n["num_actions"]
     rng = np.random.default_rng(seed)
@@ -881,9 +876,9 @@ def n_order_mdp(n: int, num_obs: int, num_actions: int, T: int, seed: int) -> Ta
 
     The hidden state is the window of the last ``min(t, n)`` observations; every window gets a
     random next-observation distribution and random rewards in ``[0, 1]`` for each action.
-    Appendix B: ``l_mem(pi*), r^M, p^M`` in ``[0, n]``, ``c^M`` in ``[1, T]``.
+    Appendix B: ``l_mem(pi*), r^M, tr^M`` in ``[0, n]``, ``c^M`` in ``[1, T]``.
     """
-    n = _check_int("n", n, 1)
+    n = check_int("n", n, 1)
     sizes = _sizes(num_obs=num_obs, num_actions=num_actions, T=T)
     Ob, A = sizes["num_obs"], sizes["num_actions"]
     rng = np.random.default_rng(seed)
@@ -902,10 +897,10 @@ def n_order_mdp(n: int, num_obs: int, num_actions: int, T: int, seed: int) -> Ta
 def episodic_reward(
     num_states: int, num_obs: int, num_actions: int, T: int, seed: int
 ) -> TabularPOMDP:
-    """Episodic reward (Example 4): a random POMDP (:func:`random_pomdp`) whose reward is 0
+    """Episodic reward (Example 4): a random POMDP (:func:`dirichlet_pomdp`) whose reward is 0
     before the last step; ``r_T`` is uniform in ``[0, 1]`` per ``(s, a)``. Appendix B:
-    ``l_mem(pi*) = r^M = T``, ``p^M`` in ``[0, T]``, ``c^M = T``."""
-    base = random_pomdp(num_states, num_obs, num_actions, T, seed)
+    ``l_mem(pi*) = r^M = T``, ``tr^M`` in ``[0, T]``, ``c^M = T``."""
+    base = dirichlet_pomdp(num_states, num_obs, num_actions, T, seed)
     R = np.zeros((T, base.num_states, base.num_actions))
     R[T - 1] = np.random.default_rng([seed, 1]).uniform(size=R.shape[1:])
     return TabularPOMDP(base.P, base.O, _timed_reward(R, base.P), base.b0, T)
@@ -918,7 +913,7 @@ def decomposed_episodic_reward(num_obs: int, num_actions: int, T: int, seed: int
     ``r'`` is uniform in ``[0, 1]``. The hidden state is ``(o_t, counts)``, where ``counts``
     tallies the pairs ``(o, a)`` visited before ``t``: ``sum counts * r'`` is the reward
     accumulated so far (counts instead of sums keep the state exact). Appendix B:
-    ``l_mem(pi*)`` and ``p^M`` in ``[0, 1]``, ``r^M = c^M = T``.
+    ``l_mem(pi*)`` and ``tr^M`` in ``[0, 1]``, ``r^M = c^M = T``.
     """
     sizes = _sizes(num_obs=num_obs, num_actions=num_actions, T=T)
     Ob, A = sizes["num_obs"], sizes["num_actions"]
@@ -957,9 +952,9 @@ def delayed_rewards(n: int, num_obs: int, num_actions: int, T: int, seed: int) -
     ``r_t = r'(o_{t-n+1}, a_{t-n+1})`` (0 while ``t < n``).
 
     Hidden state ``(o_t, queue)``: the last ``min(t - 1, n - 1)`` pairs ``(o, a)``. ``n = 1`` is
-    an MDP. Appendix B: ``l_mem(pi*), p^M`` in ``[0, 1]``, ``r^M = n``, ``c^M`` in ``[n, T]``.
+    an MDP. Appendix B: ``l_mem(pi*), tr^M`` in ``[0, 1]``, ``r^M = n``, ``c^M`` in ``[n, T]``.
     """
-    n = _check_int("n", n, 1)
+    n = check_int("n", n, 1)
     sizes = _sizes(num_obs=num_obs, num_actions=num_actions, T=T)
     Ob, A = sizes["num_obs"], sizes["num_actions"]
     kernel, r_prime, start = _markov_kernel(np.random.default_rng(seed), Ob, A)
@@ -1005,9 +1000,9 @@ def delayed_execution(n: int, num_obs: int, num_actions: int, T: int, seed: int)
     """Delayed execution of ``n`` steps (Example 7): ``P(o_{t+1} | o_t, a_{t-n})`` and
     ``r_t = r'(o_t, a_{t-n})``; the actions "before" ``t = 1`` are action 0.
 
-    ``n = 0`` is an MDP. Appendix B: ``l_mem(pi*) = r^M = p^M = n``, ``c^M`` in ``[n, T]``.
+    ``n = 0`` is an MDP. Appendix B: ``l_mem(pi*) = r^M = tr^M = n``, ``c^M`` in ``[n, T]``.
     """
-    n = _check_int("n", n, 0)
+    n = check_int("n", n, 0)
     sizes = _sizes(num_obs=num_obs, num_actions=num_actions, T=T)
     Ob, A = sizes["num_obs"], sizes["num_actions"]
     kernel, r_prime, start = _markov_kernel(np.random.default_rng(seed), Ob, A)
@@ -1022,9 +1017,9 @@ def delayed_observation(
 ) -> TabularPOMDP:
     """Delayed observation of ``n`` steps (Example 8): ``P(o_{t+1} | o_t, a_{t-n})`` and
     ``r_t = R(o_t, a_{t-n:t})``, uniform in ``[0, 1]`` for every ``(o, a_{t-n}, ..., a_t)``; the
-    actions "before" ``t = 1`` are action 0. Appendix B: ``l_mem(pi*) = r^M = p^M = n``,
+    actions "before" ``t = 1`` are action 0. Appendix B: ``l_mem(pi*) = r^M = tr^M = n``,
     ``c^M`` in ``[0, T]``."""
-    n = _check_int("n", n, 0)
+    n = check_int("n", n, 0)
     sizes = _sizes(num_obs=num_obs, num_actions=num_actions, T=T)
     Ob, A = sizes["num_obs"], sizes["num_actions"]
     rng = np.random.default_rng(seed)
@@ -1073,7 +1068,7 @@ class Table1Entry:
         """The finite model at horizon ``T``; raises if the row has none or ``T < min_T``."""
         if self.build is None:
             raise ValueError(f"{self.name} has no finite model: {self.model_note}")
-        _check_int("T", T, self.min_T)
+        check_int("T", T, self.min_T)
         return self.build(T)
 
 
@@ -1169,7 +1164,7 @@ TABLE1: tuple[Table1Entry, ...] = (
 @dataclass(frozen=True)
 class AbstractProblem:
     """One row of Appendix B's table of abstract problems: the paper's ranges (as printed) for
-    ``l_mem(pi*)``, ``r^M``, ``p^M``, ``c^M`` and a generator ``build(T, n, seed)`` of a random
+    ``l_mem(pi*)``, ``r^M``, ``tr^M``, ``c^M`` and a generator ``build(T, n, seed)`` of a random
     instance (``n`` is ignored by the rows without one)."""
 
     name: str
@@ -1184,11 +1179,11 @@ class AbstractProblem:
 
 ABSTRACT_PROBLEMS: tuple[AbstractProblem, ...] = (
     AbstractProblem("MDP", "-", "[0,1]", "[0,1]", "[0,1]", "[1,T]",
-                    lambda T, n, seed: random_mdp(3, 2, T, seed), False),
+                    lambda T, n, seed: dirichlet_mdp(3, 2, T, seed), False),
     AbstractProblem("n-order MDP", "Eg. 3", "[0,n]", "[0,n]", "[0,n]", "[1,T]",
                     lambda T, n, seed: n_order_mdp(n, 2, 2, T, seed), True),
     AbstractProblem("POMDP", "-", "[0,T]", "[0,T]", "[0,T]", "[1,T]",
-                    lambda T, n, seed: random_pomdp(3, 2, 2, T, seed), False),
+                    lambda T, n, seed: dirichlet_pomdp(3, 2, 2, T, seed), False),
     AbstractProblem("Episodic reward", "Eg. 4", "T", "T", "[0,T]", "T",
                     lambda T, n, seed: episodic_reward(3, 2, 2, T, seed), False),
     AbstractProblem("Decomposed episodic reward", "Eg. 5", "[0,1]", "T", "[0,1]", "T",
@@ -1201,201 +1196,3 @@ ABSTRACT_PROBLEMS: tuple[AbstractProblem, ...] = (
                     lambda T, n, seed: delayed_observation(n, 2, 2, T, seed), True),
 )
 """The rows of Appendix B's table "abstract problems", with 2 observations and 2 actions."""
-
-
-# --------------------------------------------------------------------------------------------
-# Table 1 computed: our lengths beside the paper's estimates
-# --------------------------------------------------------------------------------------------
-
-
-def paper_bounds(text: str, T: int, n: int | None = None) -> tuple[int, int | None] | None:
-    """The range ``[lo, hi]`` that the paper's entry ``text`` states at horizon ``T`` (and
-    ``n``): ``"T"`` is ``[T, T]``, ``"2"`` is ``[2, 2]``, ``"<= 51"`` is ``[0, 51]``,
-    ``">= 464"`` is ``[464, None]``, ``"[n,T]"`` is ``[n, T]``; ``None`` for the qualitative
-    ``"long"`` and ``"short"``, which name no number."""
-    def value(word: str) -> int:
-        word = word.strip()
-        if word == "T":
-            return T
-        if word == "n":
-            if n is None:
-                raise ValueError(f"paper entry {text!r} needs n")
-            return n
-        return int(word)
-
-    text = text.strip()
-    if text in ("long", "short"):
-        return None
-    if text.startswith("<="):
-        return 0, value(text[2:])
-    if text.startswith(">="):
-        return value(text[2:]), None
-    if text.startswith("["):
-        lo, hi = text.strip("[]").split(",")
-        return value(lo), value(hi)
-    return value(text), value(text)
-
-
-def agrees(ours: int, text: str, T: int, n: int | None = None) -> bool | None:
-    """Whether our length lies in the paper's range (:func:`paper_bounds`); ``None`` when the
-    paper's entry is qualitative."""
-    bounds = paper_bounds(text, T, n)
-    if bounds is None:
-        return None
-    lo, hi = bounds
-    return lo <= ours and (hi is None or ours <= hi)
-
-
-@dataclass(frozen=True)
-class ComputedRow:
-    """A Table 1 row at horizon ``T``: the entry and, where it has a model, our lengths.
-
-    ``report`` is :func:`memrl_core.lengths.analyze` of ``entry.model(T)``;
-    ``credit_exact`` says whether ``c^M`` is exact (the bounds met, or every optimal policy
-    was searched) rather than the smallest ``c(pi*)`` found.
-    """
-
-    entry: Table1Entry
-    T: int
-    report: LengthReport | None
-    credit_exact: bool
-
-    def checks(self) -> dict[str, bool | None]:
-        """Agreement with the paper for ``l_mem(pi*)``, ``m^M``, ``c^M`` (:func:`agrees`)."""
-        if self.report is None:
-            return {"policy_memory": None, "memory": None, "credit": None}
-        e, r = self.entry, self.report
-        return {
-            "policy_memory": agrees(r.policy_memory, e.paper_policy_memory, self.T),
-            "memory": agrees(r.memory, e.paper_memory, self.T),
-            "credit": agrees(r.credit_assignment, e.paper_credit, self.T),
-        }
-
-
-def compute_table1(
-    Ts: Sequence[int], method: str = "scalable", entries: Sequence[Table1Entry] = TABLE1
-) -> dict[int, list[ComputedRow]]:
-    """Our lengths for every row of ``entries`` at each horizon in ``Ts`` (rows without a model,
-    or with ``T < min_T``, get ``report = None``). ``method`` goes to ``analyze``."""
-    table: dict[int, list[ComputedRow]] = {}
-    for T in Ts:
-        _check_int("T", T, 1)
-        rows = []
-        for entry in entries:
-            if not entry.has_model or T < entry.min_T:
-                rows.append(ComputedRow(entry, T, None, False))
-                continue
-            report = analyze(entry.model(T), method=method)
-            credit = report.details["credit_assignment"]
-            exact = bool(credit.exact or credit.complete_search)
-            rows.append(ComputedRow(entry, T, report, exact))
-        table[T] = rows
-    return table
-
-
-def _ours(row: ComputedRow) -> tuple[str, str, str]:
-    r = row.report
-    if r is None:
-        return ("-", "-", "-")
-    c = str(r.credit_assignment) + ("" if row.credit_exact else " (bound)")
-    return (str(r.policy_memory), f"{r.memory} (r={r.reward_memory}, p={r.transition_memory})", c)
-
-
-def table1_text(rows: Sequence[ComputedRow]) -> str:
-    """``rows`` as a fixed-width text table: the paper's entry, then ours; ``!`` marks a
-    number outside the paper's range, ``-`` a row without a finite model."""
-    T = rows[0].T
-    head = (f"{'task':38s} {'paper T':>7s} | {'l_mem(pi*)':>16s} | {'m^M (r^M, p^M)':>24s} | "
-            f"{'c^M':>16s}")
-    lines = [f"T = {T}; each cell: paper -> ours", head, "-" * len(head)]
-    for row in rows:
-        e, checks = row.entry, row.checks()
-        ours = _ours(row)
-        cells = []
-        for paper, mine, ok, width in zip(
-            (e.paper_policy_memory, e.paper_memory, e.paper_credit), ours,
-            checks.values(), (16, 24, 16), strict=True,
-        ):
-            cells.append(f"{paper + ' -> ' + mine + (' !' if ok is False else ''):>{width}s}")
-        lines.append(f"{e.name:38s} {e.paper_T:7d} | " + " | ".join(cells))
-    return "\n".join(lines)
-
-
-def table1_html(rows: Sequence[ComputedRow]) -> str:
-    """``rows`` as an HTML table: the paper's estimate beside ours, ours in red where it lies
-    outside the paper's range; rows without a model show the reason instead."""
-    T = rows[0].T
-    th = "".join(f"<th>{h}</th>" for h in (
-        "task", "paper T", "l<sub>mem</sub>(π*) paper", "ours", "m<sup>M</sup> paper",
-        "ours (r<sup>M</sup>, p<sup>M</sup>)", "c<sup>M</sup> paper", "ours"))
-    body = []
-    for row in rows:
-        e = row.entry
-        cells = [f"<td>{e.name}</td>", f"<td>{e.paper_T}</td>"]
-        if row.report is None:
-            papers = (e.paper_policy_memory, e.paper_memory, e.paper_credit)
-            reason = e.model_note if not e.has_model else f"needs T >= {e.min_T}"
-            cells += [f"<td>{p}</td><td><i>hand estimate</i></td>" for p in papers[:2]]
-            cells.append(f"<td>{papers[2]}</td><td title='{reason}'><i>{reason}</i></td>")
-        else:
-            for paper, mine, ok in zip((e.paper_policy_memory, e.paper_memory, e.paper_credit),
-                                       _ours(row), row.checks().values(), strict=True):
-                style = " style='color:#c0392b;font-weight:bold'" if ok is False else ""
-                cells.append(f"<td>{paper}</td><td{style}>{mine}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f"<p><b>Table 1 computed at T = {T}</b> (red: outside the paper's range)</p>"
-            f"<table><thead><tr>{th}</tr></thead><tbody>{''.join(body)}</tbody></table>")
-
-
-@dataclass(frozen=True)
-class AbstractRow:
-    """An abstract problem of Appendix B at ``(T, n)``: the lengths of instances drawn with
-    ``seeds``, as sorted sets of the values seen, beside the paper's ranges."""
-
-    problem: AbstractProblem
-    T: int
-    n: int | None
-    values: dict[str, tuple[int, ...]]
-
-
-_ABSTRACT_FIELDS = (
-    ("policy_memory", "paper_policy_memory"), ("reward_memory", "paper_reward_memory"),
-    ("transition_memory", "paper_transition_memory"), ("credit_assignment", "paper_credit"),
-)
-
-
-def compute_abstract(
-    T: int, ns: Sequence[int], seeds: Sequence[int], method: str = "scalable"
-) -> list[AbstractRow]:
-    """Lengths of random instances of every abstract problem (each ``n`` in ``ns`` for the
-    rows that have one), one instance per seed."""
-    rows = []
-    for problem in ABSTRACT_PROBLEMS:
-        for n in (ns if problem.uses_n else [None]):
-            seen: dict[str, set[int]] = {f: set() for f, _ in _ABSTRACT_FIELDS}
-            for seed in seeds:
-                report = analyze(problem.build(T, n or 0, seed), method=method)
-                for field_name, _ in _ABSTRACT_FIELDS:
-                    seen[field_name].add(int(getattr(report, field_name)))
-            rows.append(AbstractRow(problem, T, n, {k: tuple(sorted(v)) for k, v in seen.items()}))
-    return rows
-
-
-def abstract_text(rows: Sequence[AbstractRow]) -> str:
-    """``rows`` as text: for each length, the paper's range -> the values our instances took;
-    ``!`` marks a value outside the paper's range."""
-    head = (f"{'abstract problem':34s} {'n':>2s} | {'l_mem(pi*)':>16s} | {'r^M':>16s} | "
-            f"{'p^M':>16s} | {'c^M':>16s}")
-    lines = [f"T = {rows[0].T}; each cell: paper's range -> values over the seeds", head,
-             "-" * len(head)]
-    for row in rows:
-        cells = []
-        for field_name, paper_field in _ABSTRACT_FIELDS:
-            paper = getattr(row.problem, paper_field)
-            vals = row.values[field_name]
-            bad = any(agrees(v, paper, row.T, row.n) is False for v in vals)
-            text = f"{paper} -> {','.join(map(str, vals))}" + (" !" if bad else "")
-            cells.append(f"{text:>16s}")
-        n = "-" if row.n is None else str(row.n)
-        lines.append(f"{row.problem.name:34s} {n:>2s} | " + " | ".join(cells))
-    return "\n".join(lines)
