@@ -377,6 +377,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("visual-match", "GPT collects a higher return than the LSTM",
           "a much higher return at every length (pixel figure)", Kind.ABOVE, (GPT_1, LSTM),
           metric="eval_return", axis="phase 2", digits=1),
+    Claim("key-to-door", "Transformers do not help credit assignment: GPT no better than "
+          "the LSTM", "no long-term gain: both low at length 250 (credit-assignment figure)",
+          Kind.NOT_ABOVE, (GPT_1, LSTM), axis="phase 2"),
     Claim("key-to-door", "GPT credits the key better than the LSTM at medium lengths",
           "GPT better around credit-assignment length 100 (credit-assignment figure)",
           Kind.ABOVE, (GPT_1, LSTM), lengths=(60, 150), axis="phase 2"),
