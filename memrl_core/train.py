@@ -18,10 +18,12 @@ holds the networks, optimiser, replay, counters and the numpy/torch random state
 
 The loop (whole-episode replay, Sec. 5): rounds of ``num_envs`` episodes played together in a
 vector environment (``gymnasium.make_vec``; the T-Mazes step all of them in numpy), then
-``updates_per_step`` gradient updates per environment step collected (paper: 0.25), each on
-``batch_size`` sequences sampled uniformly over the stored episodes. Every ``eval_every``
-episodes (and before the first, and at the end) the greedy policy plays ``eval_episodes``
-episodes: ``eval_return`` is their mean return, ``eval_success`` the fraction with
+``updates_per_step`` gradient updates per environment step collected (paper: 0.25; an episode
+of ``T`` steps then buys ``T / 4`` updates, each on ``T``-step sequences, so a sweep's cost
+grows as ``T^2``), or ``updates_per_episode`` per episode whatever its length (cost linear in
+``T``), each on ``batch_size`` sequences sampled uniformly over the stored episodes. Every
+``eval_every`` episodes (and before the first, and at the end) the greedy policy plays
+``eval_episodes`` episodes: ``eval_return`` is their mean return, ``eval_success`` the fraction with
 ``info["success"]`` (``nan`` if the task has no such key).
 """
 
@@ -91,6 +93,9 @@ class TrainConfig:
     eval_episodes: int = field(default=10, metadata={"help": "greedy episodes per evaluation"})
     updates_per_step: float = field(default=0.25, metadata={
         "help": "gradient updates per environment step (paper: 0.25)"})
+    updates_per_episode: float = field(default=0.0, metadata={
+        "help": "gradient updates per episode collected, whatever its length; "
+                "0 = use updates_per_step instead"})
     num_envs: int = field(default=8, metadata={"help": "episodes collected together per round"})
     learning_starts: int = field(default=1, metadata={
         "help": "episodes stored before the first update"})
@@ -147,8 +152,10 @@ class TrainConfig:
         for name in ("eval_every", "eval_episodes", "num_envs", "buffer_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if not self.updates_per_step >= 0 or not math.isfinite(self.updates_per_step):
-            raise ValueError(f"updates_per_step must be >= 0, got {self.updates_per_step}")
+        for name in ("updates_per_step", "updates_per_episode"):
+            value = getattr(self, name)
+            if not value >= 0 or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
         if self.device == "cuda" and not torch.cuda.is_available():
@@ -260,13 +267,25 @@ def _hardware(device: torch.device) -> dict[str, Any]:
     return hw
 
 
+def same_config(saved: dict[str, Any], config: TrainConfig) -> bool:
+    """Whether ``saved`` (a config as stored in JSON) is ``config``. A field added to
+    :class:`TrainConfig` after ``saved`` was written counts as its default, so runs made before
+    the field existed still match the configs that leave it at its default."""
+    def as_json(c: dict[str, Any]) -> Any:
+        return json.loads(json.dumps(c))
+
+    defaults = as_json(dataclasses.asdict(TrainConfig()))
+    unknown = set(saved) - set(defaults)
+    return not unknown and as_json({**defaults, **saved}) == as_json(dataclasses.asdict(config))
+
+
 def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
     """Raise ``ValueError`` if ``run_dir/config.json`` holds a run of another config (a finished
     or a half-done one): its log and checkpoint must not be reused or mixed with this one."""
     meta_path = Path(run_dir) / "config.json"
     if meta_path.exists():
         saved = json.loads(meta_path.read_text())["config"]
-        if saved != json.loads(json.dumps(dataclasses.asdict(config))):
+        if not same_config(saved, config):
             raise ValueError(f"{run_dir} holds a run of a different config; use a new run_dir "
                              "(or delete that one to train it again)")
 
@@ -404,7 +423,7 @@ class _Run:
             steps = len(e["actions"])
             self.episodes += 1
             self.env_steps += steps
-            self.credit += c.updates_per_step * steps
+            self.credit += c.updates_per_episode or c.updates_per_step * steps
         if len(self.replay) < c.learning_starts:
             self.credit = 0.0
             return

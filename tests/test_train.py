@@ -1,5 +1,6 @@
 """The trainer: learning on the T-Mazes, the run folder, resume after kill -9, NaN stop."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -126,6 +127,7 @@ def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
     (dict(algo="td3"), "TD3 needs a bounded Box"),
     (dict(agent={"lr": -1.0}), "lr must be > 0"),
     (dict(agent={"epsilon": 0.1}), "unknown ddqn hyperparameter"),
+    (dict(updates_per_episode=-1.0), "updates_per_episode must be a finite number >= 0"),
 ])
 def test_bad_config_fails_before_any_work(tmp_path, bad, match):
     with pytest.raises(ValueError, match=match):
@@ -169,3 +171,27 @@ def test_target_return_stops_early(tmp_path):
     evaluation, before any episode is collected."""
     log = train(small(target_return=-1.0), tmp_path, progress=False).log
     assert len(log) == 1 and log[0]["episodes"] == 0 and (tmp_path / "done").exists()
+
+
+def test_updates_per_episode_ignores_the_episode_length(tmp_path):
+    """``updates_per_episode = 3``: 16 episodes buy 48 updates at T = 6 and at T = 12 alike
+    (``updates_per_step = 0.25`` would buy 24 and 48)."""
+    for T in (6, 12):
+        log = train(small(T=T, num_episodes=32, updates_per_episode=3), tmp_path / f"T{T}",
+                    progress=False).log
+        assert [r["updates"] for r in log] == [0, 48, 96]
+        assert [r["env_steps"] for r in log] == [0, 16 * T, 32 * T]
+
+
+def test_a_config_saved_before_a_field_existed_still_matches(tmp_path):
+    """A run folder written before ``updates_per_episode`` existed (its config.json lacks
+    the key) is the same run as a config that leaves the field at its default, and another run
+    than one that sets it."""
+    from memrl_core.train import same_config
+
+    saved = json.loads(json.dumps(dataclasses.asdict(small())))
+    del saved["updates_per_episode"]
+    assert same_config(saved, small())
+    assert not same_config(saved, small(updates_per_episode=2))
+    assert not same_config({**saved, "no_such_field": 1}, small())
+    assert not same_config({**saved, "T": 7}, small())

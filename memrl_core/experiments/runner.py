@@ -33,7 +33,7 @@ from memrl_core.experiments.results import (
     write_run_csv,
 )
 from memrl_core.experiments.specs import RunSpec, get_experiment
-from memrl_core.train import TrainConfig, check_run_dir, read_log, train
+from memrl_core.train import TrainConfig, check_run_dir, read_log, same_config, train
 
 CPU_FILE = "cpu_s.json"
 
@@ -90,7 +90,7 @@ class _ResultsFolder:
         """Whether ``run`` is there with the same config (so it needs no training)."""
         m = self.meta["runs"].get(run.run_id)
         return (m is not None and (self.folder / f"{run.run_id}.csv").exists()
-                and m["config"] == json.loads(json.dumps(dataclasses.asdict(run.config()))))
+                and same_config(m["config"], run.config()))
 
     def add(self, run: RunSpec, run_dir: Path) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)

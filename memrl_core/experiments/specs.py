@@ -70,6 +70,7 @@ class Budget:
     eval_episodes: int = 10
     num_envs: int = 5
     updates_per_step: float = 0.25
+    updates_per_episode: float = 0.0
 
     def validate(self) -> None:
         if not self.Ts or not self.seeds:
@@ -107,14 +108,17 @@ class RunSpec:
             layers=self.arm.layers, heads=self.arm.heads, agent=dict(self.agent),
             seed=self.seed, num_episodes=b.num_episodes, eval_every=b.eval_every,
             eval_episodes=b.eval_episodes, num_envs=b.num_envs,
-            updates_per_step=b.updates_per_step, device="cpu", threads=1)
+            updates_per_step=b.updates_per_step, updates_per_episode=b.updates_per_episode,
+            device="cpu", threads=1)
 
     def cost(self) -> float:
-        """A rough relative cost, for scheduling the longest runs first: ``0.25 T`` updates
-        per episode, each costing about ``T * layers`` (times 2.5 for GPT, as measured here)."""
+        """A rough relative cost, for scheduling the longest runs first: the updates of the
+        run, each costing about ``T * layers`` (times 2.5 for GPT, as measured here)."""
+        b = self.budget
         per_layer = 1.0 if self.arm.encoder == "lstm" else 2.5
-        return (self.budget.num_episodes * self.budget.updates_per_step * self.T ** 2
-                * per_layer * self.arm.layers)
+        per_episode = b.updates_per_episode or b.updates_per_step * self.T
+        return (b.num_episodes * per_episode * self.T * per_layer
+                * self.arm.layers)
 
 
 @dataclass(frozen=True)
