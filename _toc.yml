@@ -11,13 +11,13 @@ parts:
       - file: notebooks/04_table1
   - caption: Agents
     chapters:
-      - file: notebooks/09_agents
+      - file: notebooks/05_agents
   - caption: Experiments
     chapters:
-      - file: notebooks/05_passive_tmaze
-      - file: notebooks/06_active_tmaze
-      - file: notebooks/07_pixel_tasks
-      - file: notebooks/08_occlusion
+      - file: notebooks/06_passive_tmaze
+      - file: notebooks/07_active_tmaze
+      - file: notebooks/08_pixel_tasks
+      - file: notebooks/09_occlusion
   - caption: Labs
     chapters:
       - file: notebooks/10_labs
