@@ -1,4 +1,4 @@
-"""Speed of the memory-based DDQN agents on the Passive T-Maze (issue 4's numbers).
+"""Speed of the memory-based DDQN agents on the Passive T-Maze, as this project measures it.
 
 Prints, for T = 21 and T = 51 and batches of 64 whole episodes:
   * ms per gradient update (LSTM and GPT, 1 layer), for each precision / thread setting asked;

@@ -1,4 +1,4 @@
-"""The occlusion experiment (issue 7): context-64 TD3, its spec, results and the memory check."""
+"""The occlusion experiment (Sec. 5.3): context-64 TD3, its spec, results and the memory check."""
 
 from __future__ import annotations
 

@@ -32,6 +32,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from memrl_core.checks import check_int
+
 HEIGHT, WIDTH = 7, 11  # the grid world of Appendix B
 VIEW = 5  # the agent sees the 5 x 5 patch centred on itself
 RADIUS = VIEW // 2
@@ -96,19 +98,6 @@ APPLE_ROOM_ART = (
 APPLE_ROOM, _APPLE_MARKS = parse_room(APPLE_ROOM_ART)
 APPLE_SLOTS = np.array(_APPLE_MARKS["a"], dtype=np.int64)  # (22, 2)
 APPLE_ROOM_START = _APPLE_MARKS["@"][0]
-
-
-def check_int(name: str, value: Any, lo: int, hi: int | None = None, owner: str = "") -> int:
-    """Return ``value`` as an ``int`` or raise a ``TypeError``/``ValueError`` naming it."""
-    allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-    prefix = f"{owner}: " if owner else ""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise TypeError(
-            f"{prefix}{name} must be an integer {allowed}, got {value!r} ({type(value).__name__})"
-        )
-    if value < lo or (hi is not None and value > hi):
-        raise ValueError(f"{prefix}{name} must be an integer {allowed}, got {name}={value}")
-    return int(value)
 
 
 def check_reward(name: str, value: Any, owner: str) -> float:

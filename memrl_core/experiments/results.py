@@ -13,7 +13,7 @@ invocations that ran to the end of a training call; a killed call's share is not
 The protocol of the paper (App. D, "Plotting details"): the **final performance** of a run is
 the mean of its evaluations during the last 5% of its interactions, i.e. the rows whose
 ``env_steps >= 0.95 * env_steps_total`` (:func:`final_performance`); a figure shows the mean over
-seeds and its 95% confidence interval (:func:`memrl_core.plotting.mean_ci95`).
+seeds and its 95% confidence interval (:func:`memrl_core.stats.mean_ci95`).
 """
 
 from __future__ import annotations

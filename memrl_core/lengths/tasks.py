@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from memrl_core.envs.three_phase import check_int
+from memrl_core.checks import check_int
 from memrl_core.lengths.model import TabularPOMDP
 
 State = Hashable
