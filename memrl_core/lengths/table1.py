@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from memrl_core.envs.three_phase import check_int
+from memrl_core.checks import check_int
 from memrl_core.lengths.exact import analyze
 from memrl_core.lengths.results import LengthReport
 from memrl_core.lengths.tasks import ABSTRACT_PROBLEMS, TABLE1, AbstractProblem, Table1Entry
@@ -109,14 +109,14 @@ def _ours(row: ComputedRow) -> tuple[str, str, str]:
     if r is None:
         return ("-", "-", "-")
     c = str(r.credit_assignment) + ("" if row.credit_exact else " (bound)")
-    return (str(r.policy_memory), f"{r.memory} (r={r.reward_memory}, p={r.transition_memory})", c)
+    return (str(r.policy_memory), f"{r.memory} (r={r.reward_memory}, tr={r.transition_memory})", c)
 
 
 def table1_text(rows: Sequence[ComputedRow]) -> str:
     """``rows`` as a fixed-width text table: the paper's entry, then ours; ``!`` marks a
     number outside the paper's range, ``-`` a row without a finite model."""
     T = rows[0].T
-    head = (f"{'task':38s} {'paper T':>7s} | {'l_mem(pi*)':>16s} | {'m^M (r^M, p^M)':>24s} | "
+    head = (f"{'task':38s} {'paper T':>7s} | {'l_mem(pi*)':>16s} | {'m^M (r^M, tr^M)':>24s} | "
             f"{'c^M':>16s}")
     lines = [f"T = {T}; each cell: paper -> ours", head, "-" * len(head)]
     for row in rows:
@@ -138,7 +138,7 @@ def table1_html(rows: Sequence[ComputedRow]) -> str:
     T = rows[0].T
     th = "".join(f"<th>{h}</th>" for h in (
         "task", "paper T", "l<sub>mem</sub>(π*) paper", "ours", "m<sup>M</sup> paper",
-        "ours (r<sup>M</sup>, p<sup>M</sup>)", "c<sup>M</sup> paper", "ours"))
+        "ours (r<sup>M</sup>, tr<sup>M</sup>)", "c<sup>M</sup> paper", "ours"))
     body = []
     for row in rows:
         e = row.entry
@@ -196,7 +196,7 @@ def abstract_text(rows: Sequence[AbstractRow]) -> str:
     """``rows`` as text: for each length, the paper's range -> the values our instances took;
     ``!`` marks a value outside the paper's range."""
     head = (f"{'abstract problem':34s} {'n':>2s} | {'l_mem(pi*)':>16s} | {'r^M':>16s} | "
-            f"{'p^M':>16s} | {'c^M':>16s}")
+            f"{'tr^M':>16s} | {'c^M':>16s}")
     lines = [f"T = {rows[0].T}; each cell: paper's range -> values over the seeds", head,
              "-" * len(head)]
     for row in rows:
