@@ -9,13 +9,23 @@ and 5). The grid, the seeds, the episode budget and the evaluation schedule form
 * ``quick``: seconds to a minute, for CI and for the live widgets of the chapters;
 * ``full``: what produced the committed results in ``results/<experiment>/``.
 
-The ``full`` budgets are bent from the paper's to fit about an hour of two worker processes
-on a 2-core CPU shared with other jobs (the paper: 8000 episodes on Passive and 4000 on Active
-T-Maze, ``T`` up to 1500 and 500, 10 seeds, on GPUs for days): fewer episodes (300), short
-mazes (``T <= 50`` passive, ``T <= 20`` active), 5 seeds instead of
-10, and bfloat16 autocast in the updates. The update ratio stays the paper's 0.25 gradient
-steps per environment step, the batch its 64 whole episodes, the epsilon schedule its
-``linear(1, 1/T, 0.1 * num_episodes)``.
+The ``full`` budgets are bent from the paper's (8000 episodes on Passive and 4000 on Active
+T-Maze, ``T`` up to 1500 and 500, 10 seeds, 0.25 gradient updates per environment step, batch
+64, learning rate 3e-4, on GPUs for days) to fit an afternoon of a 2-core CPU:
+
+* **one update per episode** instead of 0.25 per step (``T / 4`` per episode). The paper's ratio
+  makes the cost of a sweep grow as ``T^2``; a fixed number per episode makes it linear. What a
+  run needs is mostly *episodes*, not updates: with ``epsilon = 1/T`` an episode tries a random
+  action at the junction with probability ``~1/T``, which is how the agent discovers the goal
+  cells at all, so the episodes, not the updates, set the pace;
+* batch 32 and learning rate 1e-3 (fewer, larger steps);
+* half the paper's episodes (4000 and 2000), ``T <= 200`` passive and ``T <= 100`` active, 5
+  seeds instead of 10, bfloat16 autocast in the updates.
+
+``passive-protocol-paper`` and ``passive-protocol-ours`` are the ablation of the first two
+bends: the same 1000 episodes at ``T = 20, 30`` under the paper's update ratio, batch and
+learning rate, and under ours. The epsilon schedule stays the paper's
+``linear(1, 1/T, 0.1 * num_episodes)`` everywhere.
 
 Each (experiment, arm, ``T``, seed) is a :class:`RunSpec` whose :meth:`RunSpec.config` is a
 :class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
@@ -95,11 +105,14 @@ class RunSpec:
     budget_name: str
     budget: Budget
     agent: tuple[tuple[str, Any], ...] = ()
+    label: str = ""
 
     @property
     def run_id(self) -> str:
-        """``<task>-T<T>-<arm>-s<seed>``, e.g. ``passive-T50-gpt-1l1h-s2``."""
-        return f"{TASK_KEYS[self.env]}-T{self.T}-{self.arm.key}-s{self.seed}"
+        """``<task>-T<T>-<arm>-s<seed>``, e.g. ``passive-T50-gpt-1l1h-s2``, with the spec's
+        ``label`` after the task when it has one (``passive-paper-T20-lstm-1l-s0``)."""
+        task = TASK_KEYS[self.env] + (f"-{self.label}" if self.label else "")
+        return f"{task}-T{self.T}-{self.arm.key}-s{self.seed}"
 
     def config(self) -> TrainConfig:
         b = self.budget
@@ -137,6 +150,7 @@ class ExperimentSpec:
     reference: float
     reference_label: str
     agent: tuple[tuple[str, Any], ...] = field(default=(("bf16", True),))
+    label: str = ""
 
     def budget(self, name: str) -> Budget:
         if name not in BUDGETS:
@@ -151,7 +165,8 @@ class ExperimentSpec:
         """Every run of the sweep at ``budget``: arms x ``T`` x seeds, in that order."""
         b = self.budget(budget)
         b.validate()
-        return [self.run_class(self.name, self.env, arm, T, seed, budget, b, self.agent)
+        return [self.run_class(self.name, self.env, arm, T, seed, budget, b, self.agent,
+                               self.label)
                 for arm in self.arms for T in b.Ts for seed in b.seeds]
 
     @property
@@ -165,26 +180,57 @@ GPT_2 = Arm("gpt", 2, 2)
 GPT_4 = Arm("gpt", 4, 4)
 SEEDS = (0, 1, 2, 3, 4)
 _QUICK = Budget(Ts=(10,), seeds=(0,), num_episodes=100, eval_every=5)
+PAPER_AGENT = (("bf16", True),)
+"""The paper's DDQN settings (batch 64, learning rate 3e-4: the agent's defaults), in bf16."""
+OUR_AGENT = (("batch_size", 32), ("bf16", True), ("lr", 1e-3))
+"""The full budgets' settings: batch 32, learning rate 1e-3, bf16."""
+
+
+def _ours(Ts: tuple[int, ...], num_episodes: int) -> Budget:
+    """A full budget of the CPU protocol: one update per episode, 5 seeds, 40 evaluations."""
+    return Budget(Ts=Ts, seeds=SEEDS, num_episodes=num_episodes,
+                  eval_every=num_episodes // 40, eval_episodes=20, num_envs=10,
+                  updates_per_episode=1.0)
+
+
+_ACTIVE_TS = (10, 25, 50, 100)
+_PROTOCOL_TS = (20, 30)
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     ExperimentSpec(
         name="passive-tmaze",
         title="Memory: Passive T-Maze (paper's Fig. 2 left and Fig. 3)",
         env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
-        full=Budget(Ts=(10, 20, 30, 50), seeds=SEEDS, num_episodes=300, eval_every=5),
+        full=_ours((25, 50, 100, 200), 4000), agent=OUR_AGENT,
         reference=0.5, reference_label="optimal Markovian policy (0.5)"),
     ExperimentSpec(
         name="active-tmaze",
         title="Credit assignment: Active T-Maze (paper's Fig. 4 left)",
         env=ACTIVE, arms=(LSTM, GPT_2), quick=_QUICK,
-        full=Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5),
+        full=_ours(_ACTIVE_TS, 2000), agent=OUR_AGENT,
         reference=0.5, reference_label="greedy for immediate reward (0.5)"),
     ExperimentSpec(
         name="active-scaling",
         title="Layers and heads: GPT (1,1), (2,2), (4,4) on Active T-Maze (paper's Fig. 5)",
         env=ACTIVE, arms=(GPT_1, GPT_2, GPT_4), quick=_QUICK,
-        full=Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5),
+        full=_ours(_ACTIVE_TS[:2], 2000), agent=OUR_AGENT,
         reference=0.5, reference_label="greedy for immediate reward (0.5)"),
+    ExperimentSpec(
+        name="passive-protocol-paper",
+        title="Ablation: the paper's 0.25 updates per step, batch 64, lr 3e-4 (1000 episodes)",
+        env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
+        full=Budget(Ts=_PROTOCOL_TS, seeds=SEEDS, num_episodes=1000, eval_every=25,
+                    eval_episodes=20, num_envs=10),
+        agent=PAPER_AGENT, label="paper",
+        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
+    ExperimentSpec(
+        name="passive-protocol-ours",
+        title="Ablation: one update per episode, batch 32, lr 1e-3 (1000 episodes)",
+        env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
+        full=Budget(Ts=_PROTOCOL_TS, seeds=SEEDS, num_episodes=1000, eval_every=25,
+                    eval_episodes=20, num_envs=10, updates_per_episode=1.0),
+        agent=OUR_AGENT, label="ours",
+        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
 )}
 
 
