@@ -18,7 +18,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
+import tracemalloc
 import types
 import typing
 from collections.abc import Callable, Sequence
@@ -72,30 +74,42 @@ def _parse_json_object(s: str) -> dict[str, Any]:
 
 
 def _parse_agent_value(cfg_cls: type, key: str, raw: str) -> Any:
-    """``--agent KEY=VALUE``: the value parsed with the type of ``cfg_cls.KEY``."""
+    """``--agent KEY=VALUE``: the value parsed with the type of ``cfg_cls.KEY`` (its range is
+    checked with the whole config, by ``TrainConfig.validate``)."""
     fields = {f.name: f for f in dataclasses.fields(cfg_cls)}
     if key not in fields:
         raise ValueError(f"--agent: unknown hyperparameter {key!r} for this algo; "
                          f"allowed: {sorted(fields)}")
     hints = typing.get_type_hints(cfg_cls)
-    if key == "hidden":
-        return tuple(int(h) for h in raw.split(","))
     parse, optional = _field_type(hints[key])
     if optional and raw.lower() == "none":
         return None
-    return parse(raw)
+    try:
+        if key == "hidden":
+            return tuple(int(h) for h in raw.split(","))
+        return parse(raw)
+    except (ValueError, argparse.ArgumentTypeError):
+        wanted = {"hidden": "comma-separated integers, e.g. 256,256", int: "an integer",
+                  float: "a number", _parse_bool: "true or false"}
+        kind = wanted.get(key) or wanted.get(parse, parse.__name__)
+        raise ValueError(f"--agent {key}: expected {kind}, got {raw!r}") from None
 
 
 def agent_help() -> str:
     """Every agent hyperparameter of every algorithm, with its default and help string."""
     from memrl_core.agents import ALGOS
+    from memrl_core.train import AGENT_LIMITS
 
     lines = ["agent hyperparameters (--agent KEY=VALUE, repeatable):"]
     for algo, (_, cfg_cls) in ALGOS.items():
         lines.append(f"  {algo}:")
         for f in dataclasses.fields(cfg_cls):
             default = ",".join(map(str, f.default)) if f.name == "hidden" else f.default
-            lines.append(f"    {f.name:<18} {f.metadata.get('help', '')} (default: {default})")
+            limit = AGENT_LIMITS.get(f.name)
+            each = "each " if f.name == "hidden" else ""
+            allowed = f"; {each}{limit.text(True)}" if limit else ""
+            lines.append(f"    {f.name:<18} {f.metadata.get('help', '')} "
+                         f"(default: {default}{allowed})")
     return "\n".join(lines)
 
 
@@ -119,9 +133,12 @@ def _train(p: argparse.ArgumentParser) -> Runner:
         parse, _ = _field_type(hints[f.name])
         default = f.default_factory() if f.default_factory is not dataclasses.MISSING \
             else f.default
+        allowed = f.metadata.get("range")
+        limits = f"; {allowed.text(parse is int)}" if allowed else ""
         p.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, type=parse,
                        default=default, metavar=f.name.upper(),
-                       help=f"{f.metadata['help']} (default: {default})".replace("%", "%%"))
+                       help=f"{f.metadata['help']} (default: {default}{limits})"
+                       .replace("%", "%%"))
 
     def run(args: argparse.Namespace) -> int:
         kwargs = {f.name: getattr(args, f.name) for f in dataclasses.fields(TrainConfig)
@@ -162,6 +179,46 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
     return run
 
 
+MAX_MODEL_BYTES = 2**30  # the memory that building a task model for ``lengths`` may take
+PROBE_BYTES = 2**24  # the largest model built to estimate the size of a larger one
+
+
+def _build_bytes(entry: Any, T: int) -> int:
+    """The peak memory (bytes) of building the model of ``entry`` at horizon ``T``."""
+    tracemalloc.start()
+    try:
+        entry.model(T)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def check_model_size(entry: Any, T: int) -> None:
+    """Raise ``ValueError`` if building the model of the Table 1 row ``entry`` at horizon ``T``
+    would take more than :data:`MAX_MODEL_BYTES`, without building it: the models at horizons
+    ``min_T, 2 min_T, 4 min_T, ... < T`` are built while they stay under :data:`PROBE_BYTES`,
+    and the size at ``T`` is extrapolated as a power of the horizon fitted to the last two."""
+    sizes: list[tuple[int, int]] = []
+    t = entry.min_T
+    while t < T and (len(sizes) < 2 or _power_law(sizes, t) <= PROBE_BYTES):
+        sizes.append((t, _build_bytes(entry, t)))
+        t *= 2
+    if len(sizes) < 2 or _power_law(sizes, T) <= MAX_MODEL_BYTES:
+        return
+    (_, n1), (t2, n2) = sizes[-2:]
+    largest = t2 * (MAX_MODEL_BYTES / n2) ** (1 / math.log2(n2 / n1)) if n2 > n1 else t2
+    raise ValueError(f"--T {T}: the {entry.name} model would need about "
+                     f"{_power_law(sizes, T) / 2**30:.3g} GiB, more than the "
+                     f"{MAX_MODEL_BYTES / 2**30:g} GiB allowed; use T <= about {int(largest)}")
+
+
+def _power_law(sizes: list[tuple[int, int]], T: int) -> float:
+    """The size at ``T`` of ``n = c T^k`` through the last two ``(t, n)`` of ``sizes``."""
+    (t1, n1), (t2, n2) = sizes[-2:]
+    power = max(0.0, math.log(n2 / n1) / math.log(t2 / t1))
+    return n2 * (T / t2) ** power
+
+
 @command("lengths", "compute the memory and credit-assignment lengths of a Table 1 task")
 def _lengths(p: argparse.ArgumentParser) -> Runner:
     from memrl_core.lengths import analyze
@@ -169,7 +226,10 @@ def _lengths(p: argparse.ArgumentParser) -> Runner:
 
     p.add_argument("task", nargs="?",
                    help="a Table 1 row with a finite model, or a unique prefix (see --list)")
-    p.add_argument("--T", type=int, nargs="+", default=[8], help="horizons (default: 8)")
+    p.add_argument("--T", type=int, nargs="+", default=[8],
+                   help="horizons, each at least the task's smallest (see --list) and small "
+                        f"enough for its model to fit in {MAX_MODEL_BYTES / 2**30:g} GiB "
+                        "(default: 8)")
     p.add_argument("--method", choices=("auto", "exact", "scalable"), default="auto",
                    help="brute force (exact), belief merging (scalable) or auto (default)")
     p.add_argument("--witness", action="store_true", help="print each length's witness")
@@ -189,6 +249,11 @@ def _lengths(p: argparse.ArgumentParser) -> Runner:
         if entry is None:
             raise ValueError(f"task must be a Table 1 row with a model, one of "
                              f"{sorted(e.name for e in rows.values())}; got {args.task!r}")
+        for T in args.T:
+            if T < entry.min_T:
+                raise ValueError(f"--T must be an integer >= {entry.min_T} for {entry.name}, "
+                                 f"got {T}")
+            check_model_size(entry, T)
         print(f"{entry.name} ({entry.model_note}) paper: l_mem(pi*) = "
               f"{entry.paper_policy_memory}, m^M = {entry.paper_memory}, "
               f"c^M = {entry.paper_credit}")

@@ -153,6 +153,8 @@ EXERCISES: dict[str, Exercise] = {
 
 
 def _exercise(name: str, params: dict[str, int]) -> Exercise:
+    if not isinstance(name, str):
+        raise TypeError(f"name must be one of {sorted(EXERCISES)} (a string), got {name!r}")
     if name not in EXERCISES:
         raise ValueError(f"name must be one of {sorted(EXERCISES)}, got {name!r}")
     ex = EXERCISES[name]

@@ -29,14 +29,19 @@ grows as ``T^2``), or ``updates_per_episode`` per episode whatever its length (c
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import fcntl
 import json
 import math
 import os
 import platform
+import secrets
 import sys
 import time
+import typing
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +64,105 @@ METRICS = {
     "td3_context": ("critic_loss", "actor_loss", "grad_norm"),
 }
 _MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
+LOCK_FILE = ".lock"
+CHECKPOINT_KEYS = ("agent", "replay", "rng", "torch_rng", "cuda_rng", "counters", "rows", "sums",
+                   "counts", "train_returns")
+
+# Upper bounds of the options: far above every run of the paper (T <= 1500, 128-wide models, a
+# few thousand episodes), low enough that a typo fails at once instead of exhausting memory or
+# running for ever.
+MAX_HORIZON = 100_000
+MAX_COUNT = 10**9  # episodes, steps, replay slots
+MAX_ENVS = 4096  # environments stepped together (collection and evaluation)
+MAX_WIDTH = 16_384  # layer widths and embedding sizes
+MAX_LAYERS = 64
+MAX_BATCH = 65_536
+MAX_UPDATE_RATE = 1000.0  # gradient updates per step or per episode
+MAX_SEED = 2**32 - 1
+
+
+class RunDirError(ValueError):
+    """A run folder that cannot be used as asked: in use by another process, holding another
+    run, or with a damaged file. The message names the folder or the file."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """The allowed values of a number: ``lo .. hi``, each end open or closed."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __contains__(self, x: float) -> bool:
+        above = x > self.lo if self.lo_open else x >= self.lo
+        below = x < self.hi if self.hi_open else x <= self.hi
+        return above and below
+
+    def text(self, integer: bool) -> str:
+        kind = "an integer" if integer else "a finite number"
+        lo, hi = (f"{v:g}" if isinstance(v, float) else str(v) for v in (self.lo, self.hi))
+        if self.lo == -math.inf and self.hi == math.inf:
+            return kind
+        if self.hi == math.inf:
+            return f"{kind} {'>' if self.lo_open else '>='} {lo}"
+        if self.lo == -math.inf:
+            return f"{kind} {'<' if self.hi_open else '<='} {hi}"
+        return f"{kind} in {'(' if self.lo_open else '['}{lo}, {hi}{')' if self.hi_open else ']'}"
+
+
+AGENT_LIMITS = {"hidden": Range(1, MAX_WIDTH), "batch_size": Range(1, MAX_BATCH),
+                "policy_delay": Range(1, MAX_COUNT), "context": Range(1, MAX_HORIZON)}
+"""Ranges of the agents' integer hyperparameters (their own ``validate`` checks the rest)."""
+
+
+def check_number(name: str, value: Any, allowed: Range, integer: bool, owner: str = "") -> None:
+    """Raise a ``TypeError`` (not a number, or not an integer where one is needed) or a
+    ``ValueError`` (NaN, infinite, or outside ``allowed``) whose message names ``name`` and the
+    allowed values; ``owner`` prefixes it (e.g. ``"agent"``)."""
+    prefix = f"{owner}: " if owner else ""
+    wanted = f"{prefix}{name} must be {allowed.text(integer)}"
+    number_types = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, number_types):
+        raise TypeError(f"{wanted}, got {value!r} ({type(value).__name__})")
+    if not (integer or math.isfinite(value)) or value not in allowed:
+        raise ValueError(f"{wanted}, got {name}={value}")
+
+
+def _check_value(name: str, value: Any, tp: Any, allowed: Range, owner: str = "") -> None:
+    """Check ``value`` against a dataclass field's annotation ``tp`` (``int``, ``float``,
+    ``bool``, ``str``, ``dict``, ``tuple[int, ...]``, each optionally ``| None``); numbers
+    must lie in ``allowed``, and so must each entry of a tuple of integers."""
+    args = typing.get_args(tp)
+    if type(None) in args:
+        if value is None:
+            return
+        tp = next(a for a in args if a is not type(None))
+    prefix = f"{owner}: " if owner else ""
+    if tp in (int, float):
+        check_number(name, value, allowed, tp is int, owner)
+    elif tp is bool and not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{prefix}{name} must be true or false, got {value!r}")
+    elif tp is str and not isinstance(value, str):
+        raise TypeError(f"{prefix}{name} must be a string, got {value!r}")
+    elif (tp is dict or typing.get_origin(tp) is dict) and not isinstance(value, dict):
+        raise TypeError(f"{prefix}{name} must be a dict (a JSON object), got {value!r}")
+    elif typing.get_origin(tp) is tuple:
+        if isinstance(value, str) or not isinstance(value, list | tuple) or not value:
+            raise TypeError(f"{prefix}{name} must be a non-empty list of integers, "
+                            f"got {value!r}")
+        for i, v in enumerate(value):
+            check_number(f"{name}[{i}]", v, allowed, True, owner)
+
+
+def _check_fields(obj: Any, owner: str = "", limits: dict[str, Range] | None = None) -> None:
+    """:func:`_check_value` on every field of the dataclass ``obj``; a field's range is its
+    ``metadata["range"]``, else ``limits[name]``, else any finite number."""
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        allowed = f.metadata.get("range") or (limits or {}).get(f.name) or Range()
+        _check_value(f.name, getattr(obj, f.name), hints[f.name], allowed, owner)
 
 
 @dataclass
@@ -67,49 +171,67 @@ class TrainConfig:
 
     env: str = field(default="memrl/PassiveTMaze-v0", metadata={"help": "Gymnasium env id"})
     T: int | None = field(default=None, metadata={
-        "help": "episode length T, passed to the env as kwarg T (T-Mazes)"})
+        "help": "episode length T, passed to the env as kwarg T (T-Mazes)",
+        "range": Range(1, MAX_HORIZON)})
     env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
         "help": "other env kwargs, as JSON, e.g. '{\"T\": 50}'"})
     algo: str = field(default="ddqn", metadata={
         "help": "ddqn | sac_discrete | td3 | td3_context (TD3 acting on its last context steps)"})
     encoder: str = field(default="lstm", metadata={"help": "sequence model: lstm | gpt"})
-    layers: int = field(default=1, metadata={"help": "LSTM/GPT layers (paper: 1, 2, 4)"})
-    heads: int = field(default=1, metadata={"help": "GPT attention heads (paper: 1, 2, 4)"})
-    hidden_size: int = field(default=128, metadata={"help": "sequence model width (paper: 128)"})
-    dropout: float = field(default=0.1, metadata={"help": "GPT dropout (paper: 0.1)"})
+    layers: int = field(default=1, metadata={"help": "LSTM/GPT layers (paper: 1, 2, 4)",
+                                             "range": Range(1, MAX_LAYERS)})
+    heads: int = field(default=1, metadata={"help": "GPT attention heads (paper: 1, 2, 4)",
+                                            "range": Range(1, MAX_LAYERS)})
+    hidden_size: int = field(default=128, metadata={"help": "sequence model width (paper: 128)",
+                                                     "range": Range(1, MAX_WIDTH)})
+    dropout: float = field(default=0.1, metadata={"help": "GPT dropout (paper: 0.1)",
+                                                  "range": Range(0.0, 1.0, hi_open=True)})
     embedder: str = field(default="auto", metadata={
         "help": "observation embedder: vector | pixel | auto (pixel for (C, H, W) obs)"})
     obs_embed: int | None = field(default=None, metadata={
-        "help": "observation embedding size (default: paper's, 32 LSTM / 64 GPT / 100 pixel)"})
+        "help": "observation embedding size (default: paper's, 32 LSTM / 64 GPT / 100 pixel)",
+        "range": Range(1, MAX_WIDTH)})
     act_embed: int | None = field(default=None, metadata={
-        "help": "action embedding size, 0 = none (default: paper's, 16 / 64 / 0 pixel)"})
+        "help": "action embedding size, 0 = none (default: paper's, 16 / 64 / 0 pixel)",
+        "range": Range(0, MAX_WIDTH)})
     agent: dict[str, Any] = field(default_factory=dict, metadata={
         "help": "agent hyperparameters overriding the paper's defaults, e.g. {\"lr\": 1e-3}"})
-    seed: int = field(default=0, metadata={"help": "random seed (networks, env, replay)"})
+    seed: int = field(default=0, metadata={"help": "random seed (networks, env, replay)",
+                                           "range": Range(0, MAX_SEED)})
     num_episodes: int = field(default=1000, metadata={
-        "help": "episode budget (0 = none); epsilon decays over a fraction of it"})
-    env_steps: int = field(default=0, metadata={"help": "environment-step budget (0 = none)"})
-    eval_every: int = field(default=50, metadata={"help": "episodes between evaluations"})
-    eval_episodes: int = field(default=10, metadata={"help": "greedy episodes per evaluation"})
+        "help": "episode budget (0 = none); epsilon decays over a fraction of it",
+        "range": Range(0, MAX_COUNT)})
+    env_steps: int = field(default=0, metadata={"help": "environment-step budget (0 = none)",
+                                                "range": Range(0, MAX_COUNT)})
+    eval_every: int = field(default=50, metadata={"help": "episodes between evaluations",
+                                                  "range": Range(1, MAX_COUNT)})
+    eval_episodes: int = field(default=10, metadata={"help": "greedy episodes per evaluation",
+                                                     "range": Range(1, MAX_ENVS)})
     updates_per_step: float = field(default=0.25, metadata={
-        "help": "gradient updates per environment step (paper: 0.25)"})
+        "help": "gradient updates per environment step (paper: 0.25)",
+        "range": Range(0.0, MAX_UPDATE_RATE)})
     updates_per_episode: float = field(default=0.0, metadata={
         "help": "gradient updates per episode collected, whatever its length; "
-                "0 = use updates_per_step instead"})
-    num_envs: int = field(default=8, metadata={"help": "episodes collected together per round"})
+                "0 = use updates_per_step instead", "range": Range(0.0, MAX_UPDATE_RATE)})
+    num_envs: int = field(default=8, metadata={"help": "episodes collected together per round",
+                                               "range": Range(1, MAX_ENVS)})
     learning_starts: int = field(default=1, metadata={
-        "help": "episodes stored before the first update"})
+        "help": "episodes stored before the first update", "range": Range(0, MAX_COUNT)})
     buffer_size: int = field(default=1_000_000, metadata={
-        "help": "replay capacity in steps (paper: 1e6)"})
+        "help": "replay capacity in steps, at least the horizon + 1 (paper: 1e6)",
+        "range": Range(2, MAX_COUNT)})
     context: int = field(default=0, metadata={
-        "help": "train on windows of this many steps (0 = whole episodes, paper's T-Mazes)"})
+        "help": "train on windows of this many steps (0 = whole episodes, paper's T-Mazes)",
+        "range": Range(0, MAX_HORIZON)})
     horizon: int | None = field(default=None, metadata={
-        "help": "longest episode (default: T, or the env's max_episode_steps)"})
+        "help": "longest episode, at least the env's episode length (default: T, or the "
+                "env's max_episode_steps)", "range": Range(1, MAX_HORIZON)})
     target_return: float | None = field(default=None, metadata={
         "help": "stop early once an evaluation's mean return reaches this value"})
     device: str = field(default="auto", metadata={"help": "auto (cuda if present) | cpu | cuda"})
     threads: int = field(default=0, metadata={
-        "help": "torch CPU threads (0 = auto: 1, measured fastest for these small models)"})
+        "help": "torch CPU threads (0 = auto: 1, measured fastest for these small models)",
+        "range": Range(0, 1024)})
 
     def model_config(self) -> ModelConfig:
         return ModelConfig(**{k: getattr(self, k) for k in _MODEL_FIELDS})
@@ -124,9 +246,10 @@ class TrainConfig:
             raise ValueError(f"agent: unknown {self.algo} hyperparameter(s) {unknown}; "
                              f"allowed: {sorted(names)}")
         kwargs = dict(self.agent)
-        if "hidden" in kwargs:
-            kwargs["hidden"] = tuple(int(h) for h in kwargs["hidden"])
+        if isinstance(kwargs.get("hidden"), list):  # as JSON stores a tuple
+            kwargs["hidden"] = tuple(kwargs["hidden"])
         cfg = cfg_cls(**kwargs)
+        _check_fields(cfg, "agent", AGENT_LIMITS)
         cfg.validate()
         return cfg
 
@@ -137,25 +260,17 @@ class TrainConfig:
         return kwargs
 
     def validate(self) -> int:
-        """Check every option before any work; return the horizon. Raises ``ValueError``."""
+        """Check every option before any work; return the horizon. Raises ``ValueError`` (or
+        ``TypeError`` for a value of the wrong type) naming the option and its allowed values."""
+        _check_fields(self)
         if self.encoder not in ENCODERS:
             raise ValueError(f"encoder must be one of {ENCODERS}, got {self.encoder!r}")
         if self.embedder not in EMBEDDERS:
             raise ValueError(f"embedder must be one of {EMBEDDERS}, got {self.embedder!r}")
         self.model_config().validate()
         agent_cfg = self.agent_config()
-        for name in ("num_episodes", "env_steps", "learning_starts", "context", "threads"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.num_episodes == 0 and self.env_steps == 0:
             raise ValueError("set a budget: num_episodes > 0 or env_steps > 0")
-        for name in ("eval_every", "eval_episodes", "num_envs", "buffer_size"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("updates_per_step", "updates_per_episode"):
-            value = getattr(self, name)
-            if not value >= 0 or not math.isfinite(value):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
         if self.device == "cuda" and not torch.cuda.is_available():
@@ -166,10 +281,19 @@ class TrainConfig:
             raise ValueError(f"env: unknown environment id {self.env!r} ({e})") from None
         env = gym.make(self.env, **self.env_kwargs_full())  # the env checks its own kwargs
         try:
-            horizon = self.horizon or spec.max_episode_steps or getattr(env.unwrapped, "T", None)
+            length = spec.max_episode_steps or getattr(env.unwrapped, "T", None)
+            if self.horizon is not None and length is not None and self.horizon < length:
+                raise ValueError(f"horizon={self.horizon} is shorter than the episodes of "
+                                 f"{self.env!r} ({length} steps): set horizon >= {length} or "
+                                 "leave it unset")
+            horizon = self.horizon or length
             if horizon is None or horizon < 1:
                 raise ValueError(f"horizon: cannot tell the episode length of {self.env!r}; "
                                  "set horizon (>= 1)")
+            check_number("horizon", horizon, Range(1, MAX_HORIZON), True)
+            if self.buffer_size < horizon + 1:
+                raise ValueError(f"buffer_size must hold one whole episode: at least horizon "
+                                 f"+ 1 = {horizon + 1} steps, got buffer_size={self.buffer_size}")
             ALGOS[self.algo][0](env.observation_space, env.action_space, self.model_config(),
                                 agent_cfg, horizon)  # checks the spaces suit the algorithm
         finally:
@@ -190,9 +314,75 @@ class TrainResult:
 
 
 def read_log(run_dir: str | Path) -> list[dict[str, float]]:
-    """The rows of ``run_dir/log.csv`` as floats."""
-    with open(Path(run_dir) / "log.csv", newline="") as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    """The rows of ``run_dir/log.csv`` as floats (a :class:`RunDirError` naming the file if a
+    value is not a number)."""
+    path = Path(run_dir) / "log.csv"
+    with open(path, newline="") as f:
+        try:
+            return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        except (TypeError, ValueError, csv.Error) as e:
+            raise RunDirError(f"{path} is damaged ({e})") from None
+
+
+def read_json(path: Path) -> Any:
+    """The JSON document in ``path``, or a :class:`RunDirError` naming the file."""
+    try:
+        return json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as e:
+        raise RunDirError(f"{path} is damaged, not JSON ({e}); restore or delete it") from None
+
+
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
+    """Make ``path`` the file that ``write(tmp)`` writes, whole or not at all.
+
+    ``tmp`` is a name no other process uses (the pid and a random token); it is flushed to the
+    disk (``fsync``) before ``os.replace`` renames it over ``path``, and the folder after, so
+    that neither a kill nor a power loss leaves a torn file: ``path`` is the old or the new one.
+    """
+    tmp = path.with_name(f"{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
+    try:
+        write(tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    folder = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(folder)
+    finally:
+        os.close(folder)
+
+
+_LOCKED: set[Path] = set()  # the run folders whose lock this process holds
+
+
+@contextlib.contextmanager
+def run_dir_lock(run_dir: Path, wait: bool = False) -> Iterator[None]:
+    """Hold the exclusive OS lock (``flock``) on ``run_dir/.lock``, so that one process at a
+    time writes the folder. If another process holds it: wait for it (``wait``) or raise a
+    :class:`RunDirError` at once. Re-entrant in one process (``reproduce`` takes it around
+    :func:`train`, which takes it again)."""
+    key = run_dir.resolve()
+    if key in _LOCKED:
+        yield
+        return
+    try:
+        f = open(run_dir / LOCK_FILE, "a")
+    except OSError as e:
+        raise RunDirError(f"run_dir {run_dir}: cannot write in it ({e.strerror})") from None
+    with f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            raise RunDirError(f"{run_dir} is in use by another process (it holds "
+                              f"{run_dir / LOCK_FILE}); wait for it to end or use another "
+                              "run_dir") from None
+        _LOCKED.add(key)
+        try:
+            yield
+        finally:
+            _LOCKED.discard(key)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -204,12 +394,6 @@ def resolve_device(name: str) -> torch.device:
 def _seed(*key: int) -> int:
     """A 31-bit seed derived from ``key`` (independent streams for rounds and evaluations)."""
     return int(np.random.SeedSequence(list(key)).generate_state(1)[0] >> 1)
-
-
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def play(
@@ -284,36 +468,77 @@ def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
     or a half-done one): its log and checkpoint must not be reused or mixed with this one."""
     meta_path = Path(run_dir) / "config.json"
     if meta_path.exists():
-        saved = json.loads(meta_path.read_text())["config"]
-        if not same_config(saved, config):
-            raise ValueError(f"{run_dir} holds a run of a different config; use a new run_dir "
-                             "(or delete that one to train it again)")
+        meta = read_json(meta_path)
+        if not isinstance(meta, dict) or not isinstance(meta.get("config"), dict):
+            raise RunDirError(f"{meta_path} is damaged (no \"config\" object); restore or "
+                              "delete it")
+        if not same_config(meta["config"], config):
+            raise RunDirError(f"{run_dir} holds a run of a different config; use a new run_dir "
+                              "(or delete that one to train it again)")
+
+
+def read_checkpoint(config: TrainConfig, run_dir: Path) -> dict[str, Any] | None:
+    """The state in ``run_dir/checkpoint.pt`` (``None`` if there is none), loaded onto the CPU
+    whatever device saved it. Raises :class:`RunDirError` if the file is damaged or holds a run
+    of another config (each checkpoint carries its config, so this holds even without
+    ``config.json``)."""
+    path = run_dir / "checkpoint.pt"
+    if not path.exists():
+        return None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as e:  # noqa: BLE001  (a torn or foreign file fails in many ways)
+        reason = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise RunDirError(f"{path} is damaged ({reason}); delete it to train the run again "
+                          "from the start") from None
+    if not isinstance(state, dict) or not set(CHECKPOINT_KEYS) <= set(state):
+        raise RunDirError(f"{path} is not a checkpoint of memrl_core.train; delete it to train "
+                          "the run again from the start")
+    saved = state.get("config")
+    if saved is None and not (run_dir / "config.json").exists():
+        raise RunDirError(f"{path} does not say which config it is a run of (an older "
+                          "memrl_core wrote it) and config.json is gone; use a new run_dir")
+    if saved is not None and not same_config(saved, config):
+        raise RunDirError(f"{path} holds a run of a different config; use a new run_dir (or "
+                          "delete that one to train it again)")
+    return state
 
 
 def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> TrainResult:
     """Run (or resume, or return the finished) ``config`` in ``run_dir`` (module docstring).
 
-    Raises ``ValueError`` on a bad option before any work, and :class:`NonFiniteError` if a
-    loss or gradient becomes NaN/Inf (``checkpoint.pt`` then still holds the last good state).
+    Raises ``ValueError``/``TypeError`` on a bad option before anything is written,
+    :class:`RunDirError` if ``run_dir`` is in use by another process, holds another run or a
+    damaged file, and :class:`NonFiniteError` if a loss or gradient becomes NaN/Inf
+    (``checkpoint.pt`` then still holds the last good state).
     """
     horizon = config.validate()
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    check_run_dir(config, run_dir)
-    if (run_dir / "done").exists():
-        return TrainResult(run_dir, read_log(run_dir))
-    device = resolve_device(config.device)
-    torch.set_num_threads(config.threads or 1)
-    cfg_dict = dataclasses.asdict(config)
-    meta_path = run_dir / "config.json"
-    if not meta_path.exists():
-        meta = {"config": cfg_dict, "seed": config.seed,
-                "agent_config": dataclasses.asdict(config.agent_config()),
-                "model_config": dataclasses.asdict(config.model_config()),
-                "horizon": horizon, "versions": _versions(), "device": str(device),
-                "hardware": _hardware(device), "command": sys.argv}
-        _atomic_write(meta_path, lambda p: p.write_text(json.dumps(meta, indent=2)))
-    return _Run(config, horizon, device, run_dir).run(progress)
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise RunDirError(f"run_dir {run_dir}: cannot make the folder ({e.strerror})") from None
+    with run_dir_lock(run_dir):
+        check_run_dir(config, run_dir)
+        if (run_dir / "done").exists():
+            if not (run_dir / "log.csv").exists():
+                raise RunDirError(f"{run_dir} is marked done but its log.csv is gone; delete "
+                                  f"{run_dir / 'done'} to write it again from checkpoint.pt")
+            return TrainResult(run_dir, read_log(run_dir))
+        device = resolve_device(config.device)
+        state = read_checkpoint(config, run_dir)
+        for leftover in run_dir.glob("*.tmp"):  # of a killed process (we hold the lock)
+            leftover.unlink()
+        torch.set_num_threads(config.threads or 1)
+        meta_path = run_dir / "config.json"
+        if not meta_path.exists():
+            meta = {"config": dataclasses.asdict(config), "seed": config.seed,
+                    "agent_config": dataclasses.asdict(config.agent_config()),
+                    "model_config": dataclasses.asdict(config.model_config()),
+                    "horizon": horizon, "versions": _versions(), "device": str(device),
+                    "hardware": _hardware(device), "command": sys.argv}
+            atomic_write(meta_path, lambda p: p.write_text(json.dumps(meta, indent=2)))
+        return _Run(config, horizon, device, run_dir).run(progress, state)
 
 
 class _Run:
@@ -352,14 +577,14 @@ class _Run:
                 "counters": (self.episodes, self.env_steps, self.updates, self.rounds,
                              self.credit, self.wall),
                 "rows": self.rows, "sums": self.sums, "counts": self.counts,
-                "train_returns": self.train_returns}
+                "train_returns": self.train_returns, "config": dataclasses.asdict(self.cfg)}
 
     def load(self, s: dict[str, Any]) -> None:
         self.agent.load_full_state_dict(s["agent"])
         self.replay.load_state_dict(s["replay"])
         self.rng.bit_generator.state = s["rng"]
         torch.set_rng_state(s["torch_rng"])
-        if s["cuda_rng"]:
+        if s["cuda_rng"] and torch.cuda.is_available():  # absent when resumed on a CPU
             torch.cuda.set_rng_state_all(s["cuda_rng"])
         (self.episodes, self.env_steps, self.updates, self.rounds, self.credit,
          self.wall) = s["counters"]
@@ -367,7 +592,7 @@ class _Run:
         self.train_returns = s["train_returns"]
 
     def checkpoint(self) -> None:
-        _atomic_write(self.run_dir / "checkpoint.pt", lambda p: torch.save(self.state(), p))
+        atomic_write(self.run_dir / "checkpoint.pt", lambda p: torch.save(self.state(), p))
 
     def write_log(self) -> None:
         cols = [*LOG_COLUMNS, *self.metrics]
@@ -378,7 +603,7 @@ class _Run:
                 w.writeheader()
                 w.writerows({k: repr(float(r[k])) for k in cols} for r in self.rows)
 
-        _atomic_write(self.run_dir / "log.csv", write)
+        atomic_write(self.run_dir / "log.csv", write)
 
     # -- loop ---------------------------------------------------------------------------
     def finished(self) -> bool:
@@ -443,12 +668,12 @@ class _Run:
             self.updates += 1
             self.credit -= 1.0
 
-    def run(self, progress: bool) -> TrainResult:
+    def run(self, progress: bool, state: dict[str, Any] | None) -> TrainResult:
+        """Resume from ``state`` (a checkpoint's) or start, and train to the end."""
         from tqdm.auto import tqdm
 
-        ckpt = self.run_dir / "checkpoint.pt"
-        if ckpt.exists():
-            self.load(torch.load(ckpt, weights_only=False))
+        if state is not None:
+            self.load(state)
         else:
             t0 = time.perf_counter()
             self.evaluate()

@@ -25,7 +25,8 @@ def test_help_lists_every_option(capsys):
 @pytest.mark.parametrize("argv, message", [
     (["--env", "memrl/NoSuchMaze-v0"], "unknown environment id 'memrl/NoSuchMaze-v0'"),
     (["--encoder", "rnn"], "encoder must be one of ('lstm', 'gpt'), got 'rnn'"),
-    (["--num-episodes", "-3"], "num_episodes must be >= 0, got -3"),
+    (["--num-episodes", "-3"], "num_episodes must be an integer in [0, 1000000000], got "
+                               "num_episodes=-3"),
     (["--algo", "ppo"], "--algo must be one of"),
     (["--agent", "gamma=2"], "gamma must be in [0, 1], got 2.0"),
     (["--agent", "nope=1"], "unknown hyperparameter 'nope'"),

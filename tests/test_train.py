@@ -122,12 +122,12 @@ def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
 @pytest.mark.parametrize("bad, match", [
     (dict(env="memrl/NoSuchMaze-v0"), "env: unknown environment"),
     (dict(encoder="rnn"), "encoder must be one of"),
-    (dict(num_episodes=-5), "num_episodes must be >= 0"),
+    (dict(num_episodes=-5), r"num_episodes must be an integer in \[0, 1000000000\]"),
     (dict(T=1), "T must be an integer >= 2"),
     (dict(algo="td3"), "TD3 needs a bounded Box"),
     (dict(agent={"lr": -1.0}), "lr must be > 0"),
     (dict(agent={"epsilon": 0.1}), "unknown ddqn hyperparameter"),
-    (dict(updates_per_episode=-1.0), "updates_per_episode must be a finite number >= 0"),
+    (dict(updates_per_episode=-1.0), r"updates_per_episode must be a finite number in \[0, "),
 ])
 def test_bad_config_fails_before_any_work(tmp_path, bad, match):
     with pytest.raises(ValueError, match=match):

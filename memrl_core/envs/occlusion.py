@@ -112,6 +112,12 @@ class ObservationOcclusion(gym.ObservationWrapper[np.ndarray, Any, np.ndarray]):
     the kept bounds, same dtype. Reward, termination and ``info`` are the underlying env's
     (``info`` may carry the full state, as Gymnasium's MuJoCo tasks' ``x_position`` does: an
     agent must read only the observation).
+
+    Actions are checked as the T-Mazes check theirs, not clipped or truncated as the underlying
+    tasks would: ``step`` raises ``ValueError`` for an action of another shape than the action
+    space's, or with a NaN or a value outside its bounds. Unlike the T-Mazes, a step after the
+    episode ended is the underlying task's: the MuJoCo bodies and the pendulum go on being
+    simulated (Gymnasium allows it); a vector env resets them instead.
     """
 
     def __init__(
@@ -144,6 +150,18 @@ class ObservationOcclusion(gym.ObservationWrapper[np.ndarray, Any, np.ndarray]):
         self.observation_space = spaces.Box(
             low=space.low[self.kept], high=space.high[self.kept], dtype=space.dtype
         )
+
+    def step(self, action: Any) -> tuple[np.ndarray, Any, bool, bool, dict[str, Any]]:
+        space = self.action_space
+        if isinstance(space, spaces.Box):
+            a = np.asarray(action)
+            valid = (a.shape == space.shape and np.issubdtype(a.dtype, np.number)
+                     and bool(np.all(a >= space.low) and np.all(a <= space.high)))
+        else:
+            valid = space.contains(action)
+        if not valid:
+            raise ValueError(f"action must be a member of {space}, got {action!r}")
+        return super().step(action)
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         return observation[self.kept]

@@ -251,10 +251,7 @@ class TMazeVectorEnv(VectorEnv):
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed list must have num_envs={self.num_envs} entries")
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            self._rngs = [seeding.np_random(s)[0] for s in self._seeds(seed)]
         self._goal = np.zeros(self.num_envs, dtype=np.int64)
         self._x = np.zeros(self.num_envs, dtype=np.int64)
         self._y = np.zeros(self.num_envs, dtype=np.int64)
@@ -262,6 +259,24 @@ class TMazeVectorEnv(VectorEnv):
         self._reset_envs(np.ones(self.num_envs, dtype=bool))
         self._started = True
         return self._obs(), self._infos()
+
+    def _seeds(self, seed: Any) -> list[int]:
+        """One seed per sub-env from ``reset``'s ``seed`` (an integer or a list), checked."""
+        wanted = f"an integer >= 0 or a list of num_envs={self.num_envs} of them"
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        elif isinstance(seed, list | tuple):
+            seeds = list(seed)
+        else:
+            raise TypeError(f"seed must be {wanted}, got {seed!r} ({type(seed).__name__})")
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed must be {wanted}, got a list of {len(seeds)}")
+        for i, s in enumerate(seeds):
+            if isinstance(s, bool) or not isinstance(s, int | np.integer):
+                raise TypeError(f"seed must be {wanted}, got seed[{i}]={s!r}")
+            if s < 0:
+                raise ValueError(f"seed must be {wanted}, got seed[{i}]={s}")
+        return [int(s) for s in seeds]
 
     def _reset_envs(self, which: np.ndarray) -> None:
         for i in np.flatnonzero(which):

@@ -17,9 +17,10 @@ uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results
 from __future__ import annotations
 
 import dataclasses
-import fcntl
 import json
 import multiprocessing
+import os
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -33,38 +34,71 @@ from memrl_core.experiments.results import (
     write_run_csv,
 )
 from memrl_core.experiments.specs import RunSpec, get_experiment
-from memrl_core.train import TrainConfig, check_run_dir, read_log, same_config, train
+from memrl_core.train import (
+    RunDirError,
+    TrainConfig,
+    atomic_write,
+    check_run_dir,
+    read_json,
+    read_log,
+    run_dir_lock,
+    same_config,
+    train,
+)
 
 CPU_FILE = "cpu_s.json"
+
+
+def read_cpu_s(run_dir: Path) -> float | None:
+    """The CPU seconds in ``run_dir/cpu_s.json`` (``None`` if there is no such file); a
+    :class:`RunDirError` naming the file if it is damaged."""
+    path = run_dir / CPU_FILE
+    if not path.exists():
+        return None
+    value = read_json(path)
+    cpu_s = value.get("cpu_s") if isinstance(value, dict) else None
+    if isinstance(cpu_s, bool) or not isinstance(cpu_s, int | float):
+        raise RunDirError(f"{path} is damaged (no number \"cpu_s\"); restore or delete it")
+    return float(cpu_s)
 
 
 def train_run(config: dict[str, Any], run_dir: str) -> float:
     """Train (or resume) one run in this process; return the CPU seconds it used here, also
     added to ``run_dir/cpu_s.json`` (summed over the calls that returned).
 
-    An exclusive lock on ``run_dir/.lock`` keeps two processes (say, a worker left over from a
-    killed ``reproduce`` and a new one) from training the same folder at once."""
+    The run folder's lock (:func:`~memrl_core.train.run_dir_lock`) is awaited, not refused: a
+    worker left over from a killed ``reproduce`` finishes the run first."""
     folder = Path(run_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # a leftover worker of a killed call finishes first
+    with run_dir_lock(folder, wait=True):
         t0 = time.process_time()
         train(TrainConfig(**config), folder, progress=False)
         used = time.process_time() - t0
-        path = folder / CPU_FILE
-        before = json.loads(path.read_text())["cpu_s"] if path.exists() else 0.0
-        path.write_text(json.dumps({"cpu_s": before + used}))
+        total = (read_cpu_s(folder) or 0.0) + used
+        atomic_write(folder / CPU_FILE, lambda p: p.write_text(json.dumps({"cpu_s": total})))
     return used
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Pool worker initializer: a thread that ends this worker as soon as the ``reproduce``
+    process that started it is gone (even after ``kill -9``), instead of training on as an
+    orphan. An orphan's parent id changes (to init or a subreaper), which the thread sees."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.2)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _run_meta(run: RunSpec, run_dir: Path) -> dict[str, Any]:
-    saved = json.loads((run_dir / "config.json").read_text())
+    saved = read_json(run_dir / "config.json")
     log = read_log(run_dir)
-    cpu = run_dir / CPU_FILE
     return {"config": saved["config"], "seed": run.seed, "versions": saved["versions"],
             "hardware": saved["hardware"], "device": saved["device"],
             "wall_s": log[-1]["wall_s"],
-            "cpu_s": json.loads(cpu.read_text())["cpu_s"] if cpu.exists() else None,
+            "cpu_s": read_cpu_s(run_dir),
             "final_success": final_performance(_columns(log), "eval_success"),
             "final_return": final_performance(_columns(log), "eval_return")}
 
@@ -81,7 +115,7 @@ class _ResultsFolder:
         self.budget = budget
         self.folder = results_dir(experiment, budget, root)
         path = self.folder / "runs.json"
-        self.meta: dict[str, Any] = (json.loads(path.read_text()) if path.exists() else
+        self.meta: dict[str, Any] = (read_json(path) if path.exists() else
                                      {"runs": {}, "invocations": []})
         if self.meta.get("budget", budget) != budget:
             raise ValueError(f"{path} holds {self.meta['budget']!r} results, not {budget!r}")
@@ -115,9 +149,7 @@ class _ResultsFolder:
                "total_wall_s": sum(m["wall_s"] for m in runs.values()),
                "total_cpu_s": sum(m["cpu_s"] or 0.0 for m in runs.values()),
                "runs": dict(sorted(runs.items())), "invocations": self.meta["invocations"]}
-        tmp = self.folder / "runs.json.tmp"
-        tmp.write_text(json.dumps(out, indent=1))
-        tmp.replace(self.folder / "runs.json")
+        atomic_write(self.folder / "runs.json", lambda p: p.write_text(json.dumps(out, indent=1)))
         self.meta = out
 
 
@@ -183,7 +215,9 @@ def reproduce(
             finished(rid, cpu)
     else:
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                 initializer=_exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futures: dict[Future, str] = {
                 pool.submit(train_run, dataclasses.asdict(runs[rid].config()),
                             str(work / rid)): rid for rid in todo}

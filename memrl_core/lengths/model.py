@@ -82,6 +82,14 @@ def _check_stochastic(name: str, array: np.ndarray) -> None:
         raise ValueError(f"{label} sums to {sums[index]:.6g}, must sum to 1")
 
 
+def _as_array(name: str, value: object) -> np.ndarray:
+    """``value`` as a float64 array, or a ``ValueError`` naming it (ragged rows, strings)."""
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name} must be an array of numbers of one regular shape ({e})") from None
+
+
 def _names(kind: str, names: Sequence[str] | None, size: int) -> tuple[str, ...] | None:
     if names is None:
         return None
@@ -114,27 +122,30 @@ class TabularPOMDP:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        P = np.array(self.P, dtype=np.float64)
+        P = _as_array("P", self.P)
         if P.ndim != 3 or P.shape[0] != P.shape[2] or P.shape[0] < 1 or P.shape[1] < 1:
             raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, got {P.shape}")
         S, A = P.shape[0], P.shape[1]
-        O = np.array(self.O, dtype=np.float64)  # noqa: E741
+        O = _as_array("O", self.O)  # noqa: E741
         if O.ndim != 2 or O.shape[0] != S or O.shape[1] < 1:
             raise ValueError(f"O must have shape (S={S}, Ob) with Ob >= 1, got {O.shape}")
-        b0 = np.array(self.b0, dtype=np.float64)
+        b0 = _as_array("b0", self.b0)
         if b0.shape != (S,):
             raise ValueError(f"b0 must have shape (S={S},), got {b0.shape}")
         horizon = self.horizon
         if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
         horizon = int(horizon)
+        if isinstance(self.gamma, bool) or not isinstance(
+                self.gamma, int | float | np.integer | np.floating):
+            raise TypeError(f"gamma must be a number in [0, 1], got {self.gamma!r}")
         gamma = float(self.gamma)
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
         _check_stochastic("P", P)
         _check_stochastic("O", O)
         _check_stochastic("b0", b0)
-        R = np.array(self.R, dtype=np.float64)
+        R = _as_array("R", self.R)
         allowed = {(S, A), (S, A, S), (horizon, S, A), (horizon, S, A, S)}
         if R.shape not in allowed:
             raise ValueError(
