@@ -43,7 +43,8 @@ from memrl_core.plotting import plot_final_vs_T  # noqa: E402
 from memrl_core.widgets import precomputed_switch, train_live  # noqa: E402
 
 torch.set_num_threads(1)
-TMAZE_EXPERIMENTS = ("passive-tmaze", "active-tmaze", "active-scaling")
+TMAZE_EXPERIMENTS = ("passive-tmaze", "active-tmaze", "active-scaling", "passive-protocol-paper",
+                     "passive-protocol-ours")
 T_TINY = 4
 TINY = ExperimentSpec(
     name="tiny", title="tiny", env=specs_module.PASSIVE, arms=(Arm("lstm"),),
@@ -140,8 +141,27 @@ def test_spec_grids(budget):
             c = r.config()
             assert (c.env, c.T, c.encoder, c.layers, c.seed) == (
                 spec.env, r.T, r.arm.encoder, r.arm.layers, r.seed)
-            assert c.updates_per_step == 0.25 and c.algo == "ddqn"  # the paper's, Sec. 5
-            assert "epsilon_end" not in c.agent  # epsilon ends at 1/T (paper, App. D.1)
+            assert c.algo == "ddqn" and "epsilon_end" not in c.agent  # 1/T, paper App. D.1
+            if budget == "full" and spec.name != "passive-protocol-paper":
+                # the CPU protocol: one update per episode, batch 32, lr 1e-3
+                assert c.updates_per_episode == 1.0
+                assert (c.agent["batch_size"], c.agent["lr"]) == (32, 1e-3)
+            else:  # the paper's ratio of 0.25 updates per environment step (Sec. 5)
+                assert c.updates_per_step == 0.25 and c.updates_per_episode == 0.0
+
+
+def test_protocol_ablation_differs_in_the_update_schedule_batch_and_lr_alone():
+    paper = {r.run_id.replace("-paper-", "-"): dataclasses.asdict(r.config())
+             for r in get_experiment("passive-protocol-paper").runs("full")}
+    ours = {r.run_id.replace("-ours-", "-"): dataclasses.asdict(r.config())
+            for r in get_experiment("passive-protocol-ours").runs("full")}
+    assert sorted(paper) == sorted(ours) and len(paper) == 2 * 2 * 5  # arms x T x seeds
+    for run_id, c in paper.items():
+        diff = {k for k in c if c[k] != ours[run_id][k]}
+        assert diff == {"updates_per_episode", "agent"}, run_id
+        assert c["agent"] == {"bf16": True}  # the agent's defaults: batch 64, lr 3e-4
+    ids = [r.run_id for name in TMAZE_EXPERIMENTS for r in get_experiment(name).runs("full")]
+    assert "passive-paper-T20-gpt-1l1h-s0" in ids and "passive-ours-T30-lstm-1l-s4" in ids
 
 
 def test_runs_shared_between_experiments_have_one_config():
@@ -154,7 +174,7 @@ def test_runs_shared_between_experiments_have_one_config():
     # the Active T-Maze's GPT (2, 2) runs are the scaling experiment's too
     active = {r.run_id for r in get_experiment("active-tmaze").runs("full")}
     scaling = {r.run_id for r in get_experiment("active-scaling").runs("full")}
-    assert {"active-T10-gpt-2l2h-s0", "active-T20-gpt-2l2h-s2"} <= active & scaling
+    assert {"active-T10-gpt-2l2h-s0", "active-T25-gpt-2l2h-s2"} <= active & scaling
 
 
 def test_bad_names_raise():

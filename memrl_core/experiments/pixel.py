@@ -23,7 +23,7 @@ trains them, resumably, into ``runs/<budget>/<run-id>/`` and exports them to
 :func:`~memrl_core.experiments.results.load_results` reads them back. The grid of a
 :class:`PixelBudget` is the phase-2 length; the first and last phases keep fixed lengths, so a
 run's episode length is ``T = phase1_len + phase2_len + phase3_len`` (the ``T`` column of its
-CSV, :meth:`PixelExperimentSpec.run_T` of its config).
+CSV).
 
 Scale. The paper runs phase-2 lengths up to 1000 (Visual Match) and 500 (Key-to-Door) on GPUs
 for up to 10M steps. The ``full`` budgets here are bent to about 2.5 CPU-hours for both
@@ -169,10 +169,6 @@ class PixelExperimentSpec(ExperimentSpec):
     @property
     def task(self) -> str:
         return PIXEL_TASK_NAMES[self.env]
-
-    def run_T(self, config: dict[str, Any]) -> int:
-        """A run's episode length: the sum of its three phase lengths (its ``env_kwargs``)."""
-        return sum(int(config["env_kwargs"][f"phase{i}_len"]) for i in (1, 2, 3))
 
     def make_task(self, phase2_len: int, budget: str = "full") -> PassiveVisualMatch | KeyToDoor:
         """The raw task (``(5, 5, 3)`` uint8 observations, for drawing and the scripted

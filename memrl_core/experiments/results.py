@@ -28,6 +28,7 @@ import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
 from memrl_core.stats import mean_ci95
+from memrl_core.train import same_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
@@ -161,24 +162,20 @@ def read_runs_meta(experiment: str, budget: str,
 
 def load_results(experiment: str, budget: str = "full",
                  root: Path | None = None) -> ExperimentResults:
-    """Read ``runs.json`` and the CSVs of the runs it lists that belong to the spec's grid
-    (arms, ``T`` and seeds of its budget). Raises ``FileNotFoundError`` if the experiment has
-    no results there yet (run ``python -m memrl_core reproduce``). A run's ``T`` is what the
-    spec reads from its config (:meth:`ExperimentSpec.run_T`: the pixel tasks' episode length
-    is the sum of their phases)."""
+    """Read the runs of the spec's sweep (:meth:`ExperimentSpec.runs` at the budget of
+    ``runs.json``) that ``runs.json`` holds *with the config the spec gives them today*, and
+    their CSVs. A run left by another grid or another config (a sweep being re-run at a new
+    budget, cut short) is not read. Raises ``FileNotFoundError`` if the experiment has no
+    results there yet (run ``python -m memrl_core reproduce``)."""
     spec = get_experiment(experiment)
     spec.budget(budget)  # a bad budget name: ValueError before any file is read
     folder, meta = read_runs_meta(experiment, budget, root)
-    arms = {a.key: a for a in spec.arms}
-    grid = spec.budget(meta["budget"])
     runs = []
-    for run_id, m in sorted(meta["runs"].items()):
-        c = m["config"]
-        arm, T = Arm(c["encoder"], c["layers"], c["heads"]), spec.run_T(c)
-        if arm.key not in arms or T not in grid.Ts or c["seed"] not in grid.seeds:
-            continue  # a run of another grid (say, a longer sweep that was cut short)
-        runs.append(RunResult(run_id, arms[arm.key], T, int(c["seed"]),
-                              read_run_csv(folder / f"{run_id}.csv"), m))
+    for run in spec.runs(meta["budget"]):
+        m = meta["runs"].get(run.run_id)
+        if m is not None and same_config(m["config"], run.config()):
+            runs.append(RunResult(run.run_id, run.arm, run.T, run.seed,
+                                  read_run_csv(folder / f"{run.run_id}.csv"), m))
     return ExperimentResults(spec, meta["budget"], runs, meta)
 
 

@@ -157,10 +157,6 @@ class ExperimentSpec:
             raise ValueError(f"budget must be one of {BUDGETS}, got {name!r}")
         return self.quick if name == "quick" else self.full
 
-    def run_T(self, config: dict[str, Any]) -> int:
-        """The ``T`` (episode length) of a run, from its config as stored in ``runs.json``."""
-        return int(config["T"])
-
     def runs(self, budget: str) -> list[RunSpec]:
         """Every run of the sweep at ``budget``: arms x ``T`` x seeds, in that order."""
         b = self.budget(budget)
