@@ -13,7 +13,15 @@ import pytest
 import torch
 
 from memrl_core.agents import DDQN, NonFiniteError
-from memrl_core.train import LOG_COLUMNS, TrainConfig, read_log, train
+from memrl_core.train import (
+    LOG_COLUMNS,
+    RunDirError,
+    TrainConfig,
+    _Run,
+    atomic_write,
+    read_log,
+    train,
+)
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[1]
@@ -195,3 +203,186 @@ def test_a_config_saved_before_a_field_existed_still_matches(tmp_path):
     assert not same_config(saved, small(updates_per_episode=2))
     assert not same_config({**saved, "no_such_field": 1}, small())
     assert not same_config({**saved, "T": 7}, small())
+
+
+# -- the run folder: never resumed as another run, never torn -------------------------------
+
+def _unfinished(run_dir: Path, **kw) -> TrainConfig:
+    """A run trained to its end, then marked unfinished again (``done`` removed): the next
+    ``train`` resumes it from its checkpoint."""
+    cfg = small(num_episodes=16, **kw)
+    train(cfg, run_dir, progress=False)
+    (run_dir / "done").unlink()
+    return cfg
+
+
+def test_a_checkpoint_is_not_resumed_as_another_seed_without_config_json(tmp_path):
+    """With config.json gone, the checkpoint's own config still tells which run it is."""
+    _unfinished(tmp_path)
+    (tmp_path / "config.json").unlink()
+    with pytest.raises(RunDirError, match="checkpoint.pt holds a run of a different config"):
+        train(small(num_episodes=16, seed=7), tmp_path, progress=False)
+    assert not (tmp_path / "config.json").exists() and not (tmp_path / "done").exists()
+
+
+def test_a_second_process_on_the_run_folder_gets_a_clear_error(tmp_path):
+    """Another process holds the folder's OS lock: train refuses at once, naming the folder."""
+    tmp_path.joinpath("run").mkdir()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import fcntl, sys, time; f = open(sys.argv[1], 'a'); "
+         "fcntl.flock(f, fcntl.LOCK_EX); print('locked', flush=True); time.sleep(60)",
+         str(tmp_path / "run" / ".lock")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        t0 = time.perf_counter()
+        with pytest.raises(RunDirError, match="is in use by another process"):
+            train(small(num_episodes=16), tmp_path / "run", progress=False)
+        assert time.perf_counter() - t0 < 10  # refused, not waited for
+    finally:
+        holder.kill()
+        holder.wait()
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".lock"]
+
+
+def test_atomic_write_uses_unique_temporary_names_and_fsync(tmp_path, monkeypatch):
+    synced: list[int] = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    temps: list[Path] = []
+
+    def write(p: Path) -> None:
+        temps.append(p)
+        p.write_text("x")
+
+    atomic_write(tmp_path / "f.txt", write)
+    atomic_write(tmp_path / "f.txt", write)
+    assert len(set(temps)) == 2 and all(str(os.getpid()) in p.name for p in temps)
+    assert len(synced) == 4  # the file and then its folder, each time
+    assert [p.name for p in tmp_path.iterdir()] == ["f.txt"]
+
+
+def test_checkpoints_and_logs_are_flushed_to_disk(tmp_path, monkeypatch):
+    """Each checkpoint, log and config.json is fsync'ed before its rename (a power loss)."""
+    synced = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    train(small(num_episodes=16), tmp_path, progress=False)
+    # config.json, then the first checkpoint and log, then the second ones: file + folder each
+    assert len(synced) >= 2 * 5
+
+
+def test_a_torn_write_of_cpu_s_json_leaves_the_old_file(tmp_path, monkeypatch):
+    from memrl_core.experiments.runner import CPU_FILE, train_run
+
+    cfg = small(num_episodes=16)
+    train_run(dataclasses.asdict(cfg), str(tmp_path))
+    before = (tmp_path / CPU_FILE).read_text()
+    real_write_text = Path.write_text
+
+    def torn(self: Path, text: str, *args, **kwargs):  # a kill half-way through the write
+        real_write_text(self, text[: len(text) // 2], *args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Path, "write_text", torn)
+    with pytest.raises(KeyboardInterrupt):
+        train_run(dataclasses.asdict(cfg), str(tmp_path))
+    monkeypatch.undo()
+    assert (tmp_path / CPU_FILE).read_text() == before
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_a_damaged_cpu_s_json_is_named(tmp_path):
+    from memrl_core.experiments.runner import CPU_FILE, train_run
+
+    cfg = small(num_episodes=16)
+    train_run(dataclasses.asdict(cfg), str(tmp_path))
+    (tmp_path / CPU_FILE).write_text('{"cpu_s": 1.0')
+    with pytest.raises(RunDirError, match=f"{tmp_path / CPU_FILE} is damaged"):
+        train_run(dataclasses.asdict(cfg), str(tmp_path))
+
+
+def test_a_checkpoint_saved_on_cuda_resumes_on_a_cpu_only_machine(tmp_path, monkeypatch):
+    """Constructed, not run on a GPU: the checkpoint is re-saved with every tensor tagged
+    ``cuda:0`` (what ``torch.save`` writes for CUDA tensors; this machine has no CUDA, so
+    loading it without ``map_location`` fails) and the run then resumes to the log of an
+    unbroken one. It checks the loading, not a CUDA run's numbers."""
+    if torch.cuda.is_available():
+        pytest.skip("the machine has CUDA: the tagged checkpoint would load anyway")
+    ref = train(small(num_episodes=32), tmp_path / "ref", progress=False).log
+    run = tmp_path / "run"
+    cfg = small(num_episodes=32)
+    with monkeypatch.context() as m:  # stop after the checkpoint of episode 16
+        calls = {"n": 0}
+        real_checkpoint = _Run.checkpoint
+
+        def checkpoint_then_stop(self):
+            real_checkpoint(self)
+            calls["n"] += 1
+            if calls["n"] == 2:
+                raise KeyboardInterrupt
+
+        m.setattr(_Run, "checkpoint", checkpoint_then_stop)
+        with pytest.raises(KeyboardInterrupt):
+            train(cfg, run, progress=False)
+    state = torch.load(run / "checkpoint.pt", weights_only=False)
+    with monkeypatch.context() as m:
+        m.setattr(torch.serialization, "location_tag", lambda storage: "cuda:0")
+        torch.save(state, run / "checkpoint.pt")
+    with pytest.raises(RuntimeError, match="CUDA"):
+        torch.load(run / "checkpoint.pt", weights_only=False)
+    assert _strip_wall(train(cfg, run, progress=False).log) == _strip_wall(ref)
+
+
+_REPRODUCE_FOR_EVER = """
+import sys
+from pathlib import Path
+from memrl_core.experiments import EXPERIMENTS, reproduce, specs
+tiny = specs.ExperimentSpec(
+    name="tiny", title="tiny", env=specs.PASSIVE, arms=(specs.Arm("lstm"),),
+    quick=specs.Budget(Ts=(4,), seeds=(0, 1), num_episodes=10**8, eval_every=5),
+    full=specs.Budget(Ts=(4,), seeds=(0,), num_episodes=10, eval_every=5),
+    reference=0.5, reference_label="Markovian")
+EXPERIMENTS["tiny"] = tiny
+root = Path(sys.argv[1])
+reproduce(["tiny"], "quick", workers=2, results_root=root / "res", work_root=root / "work")
+"""
+
+
+def _children(pid: int) -> list[int]:
+    return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, dead but not yet reaped, does not count)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_killing_reproduce_ends_its_pool_workers(tmp_path):
+    """``kill -9`` a real ``reproduce`` with 2 workers training two endless runs: both workers
+    end within seconds instead of training on as orphans."""
+    proc = subprocess.Popen([sys.executable, "-c", _REPRODUCE_FOR_EVER, str(tmp_path)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    workers: list[int] = []
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and len(list(tmp_path.glob("work/quick/*/log.csv"))) < 2:
+            assert proc.poll() is None, "reproduce ended on its own"
+            time.sleep(0.1)
+        workers = [c for c in _children(proc.pid)
+                   if "spawn_main" in Path(f"/proc/{c}/cmdline").read_text()]
+        assert len(workers) == 2, "both runs should be training"
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.time() + 15
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.1)
+    left = [w for w in workers if _alive(w)]
+    for w in left:  # do not leave them running if the test fails
+        os.kill(w, signal.SIGKILL)
+    assert not left, f"pool workers {left} outlived reproduce"
