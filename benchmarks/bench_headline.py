@@ -1,0 +1,155 @@
+"""What a headline result costs: the Passive T-Maze sweep under the paper's update protocol
+(0.25 updates per environment step, batch 64) and under the CPU protocol of the full budgets
+(one update per episode, batch 32; `memrl_core.experiments.specs`).
+
+  --only update         ms per DDQN update, LSTM and GPT (1 layer), mazes T = 50 and 100
+                        (51 and 101 inputs a sequence), batch 64 and 32, bf16, 1 thread (what
+                        one worker of `reproduce` uses)
+  --only first-success  from the logs of committed results: for each run of passive-tmaze at
+                        T = 50 and 100 the updates, episodes and seconds of training until its
+                        first greedy evaluation with success 1.0; the same for the results at
+                        an older commit (`--before REV`, the 300-episode sweep of the paper's
+                        update ratio), read with `git show`
+  --only five-seeds     trains GPT at T = 100 with the full budget's config, 5 seeds on 2 worker
+                        processes, each stopping at its first evaluation with return 1.0
+                        (success 1.0 on all its greedy episodes); prints the wall time until all
+                        5 have, and each seed's updates and episodes
+
+    .venv/bin/python benchmarks/bench_headline.py                  # everything
+    .venv/bin/python benchmarks/bench_headline.py --only update --only first-success
+
+Numbers, not tests: run it on an idle machine (another process on the second core slows
+the update timings several-fold).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import multiprocessing
+import subprocess
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from memrl_core.agents import DDQN, DDQNConfig
+from memrl_core.envs import PassiveTMazeVectorEnv
+from memrl_core.experiments import get_experiment
+from memrl_core.experiments.runner import train_run
+from memrl_core.models import ModelConfig
+from memrl_core.replay import EpisodicReplay
+from memrl_core.train import play, read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+TS = (50, 100)
+
+
+def ms_per_update(T: int, encoder: str, batch: int, n: int = 20, repeats: int = 3) -> float:
+    """Best of ``repeats`` means of ``n`` updates on batches of ``batch`` random episodes."""
+    torch.manual_seed(0)
+    envs = PassiveTMazeVectorEnv(batch, T)
+    agent = DDQN(envs.single_observation_space, envs.single_action_space,
+                 ModelConfig(encoder=encoder), DDQNConfig(bf16=True, batch_size=batch), T)
+    replay = EpisodicReplay(1_000_000, (2,))
+    for e in play(agent, envs, 0, greedy=False):
+        replay.add_episode(e["obs"], e["actions"], e["rewards"], e["terminated"])
+    rng = np.random.default_rng(0)
+    agent.update(replay.sample(batch, rng))  # warm-up
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            agent.update(replay.sample(batch, rng))
+        best = min(best, (time.perf_counter() - t0) / n * 1000)
+    return best
+
+
+def first_success(rows: list[dict[str, str]]) -> tuple[float, float, float] | None:
+    """(updates, episodes, wall seconds) at the first evaluation with success 1.0, if any."""
+    for r in rows:
+        if float(r["eval_success"]) == 1.0:
+            return float(r["updates"]), float(r["episodes"]), float(r["wall_s"])
+    return None
+
+
+def print_first_success(label: str, logs: dict[str, list[dict[str, str]]]) -> None:
+    print(f"\nfirst greedy evaluation with success 1.0 ({label})")
+    print(f"{'run':<28} {'updates':>8} {'episodes':>9} {'train s':>8}   of updates, episodes")
+    for run_id, rows in sorted(logs.items()):
+        hit, last = first_success(rows), rows[-1]
+        total = f"{float(last['updates']):.0f}, {float(last['episodes']):.0f}"
+        if hit is None:
+            print(f"{run_id:<28} {'never':>8} {'':>9} {'':>8}   {total}")
+        else:
+            print(f"{run_id:<28} {hit[0]:8.0f} {hit[1]:9.0f} {hit[2]:8.0f}   {total}")
+
+
+def committed_logs(rev: str | None) -> dict[str, list[dict[str, str]]]:
+    """The passive-tmaze run logs at T in :data:`TS`, in the work tree or at commit ``rev``."""
+    folder = "results/passive-tmaze"
+    if rev is None:
+        paths = sorted((ROOT / folder).glob("passive-T*.csv"))
+        texts = {p.stem: p.read_text() for p in paths}
+    else:
+        names = subprocess.run(["git", "ls-tree", "--name-only", f"{rev}:{folder}"], cwd=ROOT,
+                               capture_output=True, text=True, check=True).stdout.split()
+        texts = {Path(n).stem: subprocess.run(
+            ["git", "show", f"{rev}:{folder}/{n}"], cwd=ROOT, capture_output=True, text=True,
+            check=True).stdout for n in names if n.endswith(".csv")}
+    wanted = tuple(f"passive-T{T}-" for T in TS)
+    return {k: list(csv.DictReader(io.StringIO(t))) for k, t in texts.items()
+            if k.startswith(wanted)}
+
+
+def five_seeds(T: int = 100) -> None:
+    spec = get_experiment("passive-tmaze")
+    runs = [r for r in spec.runs("full") if r.T == T and r.arm.encoder == "gpt"]
+    configs = [dataclasses.replace(r.config(), target_return=1.0) for r in runs]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+            list(pool.map(train_run, [dataclasses.asdict(c) for c in configs],
+                          [f"{tmp}/s{c.seed}" for c in configs]))
+        wall = time.perf_counter() - t0
+        print(f"\nGPT (1 layer, 1 head), Passive T-Maze T = {T}, full budget's config, "
+              f"{len(configs)} seeds on 2 processes, each until its first evaluation with "
+              f"success 1.0: {wall / 60:.1f} min wall")
+        for c in configs:
+            last = read_log(f"{tmp}/s{c.seed}")[-1]
+            reached = "reached" if last["eval_success"] == 1.0 else "NOT reached"
+            print(f"  seed {c.seed}: {reached} after {last['updates']:.0f} updates, "
+                  f"{last['episodes']:.0f} episodes, {last['wall_s']:.0f} s")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", action="append",
+                        choices=["update", "first-success", "five-seeds"])
+    parser.add_argument("--before", default="96c164a", help="commit of the older results")
+    args = parser.parse_args()
+    parts = args.only or ["update", "first-success", "five-seeds"]
+    torch.set_num_threads(1)
+    if "update" in parts:
+        print("ms per update, bf16, 1 thread (best of 3 means of 20)")
+        print(f"{'':<6} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
+        for encoder in ("lstm", "gpt"):
+            for T in TS:
+                b64, b32 = (ms_per_update(T, encoder, b) for b in (64, 32))
+                print(f"{encoder:<6} {T:>4} {b64:17.1f} {b32:16.1f}")
+        print("updates per episode: paper 0.25 T (12.5 at T = 50, 25 at T = 100), ours 1")
+    if "first-success" in parts:
+        print_first_success(f"before: results at {args.before}", committed_logs(args.before))
+        print_first_success("after: committed results", committed_logs(None))
+    if "five-seeds" in parts:
+        five_seeds()
+
+
+if __name__ == "__main__":
+    main()
