@@ -111,3 +111,40 @@ def experiment_figure(results: ExperimentResults, arms: Sequence[Arm] | None = N
                  f"{len({r.seed for r in results.runs})} seeds, mean and 95% CI", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def decoupling_figure(passive: ExperimentResults, active: ExperimentResults,
+                      passive_arm: Arm, active_arm: Arm) -> Figure:
+    """The title's decoupling in one plot: the final success rate of a Transformer on Passive
+    T-Maze (memory length ``T``, credit-assignment length 1) and on Active T-Maze (memory and
+    credit-assignment length ``T``), against ``T``, at every ``T`` either sweep ran; both
+    mazes' reference lines are 0.5."""
+    import matplotlib.pyplot as plt
+
+    from memrl_core.experiments.results import final_table
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    for results, arm, what in ((passive, passive_arm, "memory T, credit 1"),
+                               (active, active_arm, "memory T, credit T")):
+        rows = [r for r in final_table(results, "eval_success") if r["arm"] == arm]
+        if not rows:
+            raise ValueError(f"{results.spec.name} has no results of {arm.label}")
+        Ts = [r["T"] for r in rows]
+        mean = np.array([r["mean"] for r in rows])
+        half = np.array([r["ci95"] for r in rows])
+        (line,) = ax.plot(Ts, mean, marker="o",
+                          label=f"{results.spec.task}, {arm.label} ({what})")
+        ax.fill_between(Ts, mean - half, mean + half, color=line.get_color(), alpha=0.2,
+                        linewidth=0)
+    ax.axhline(0.5, color="gray", linestyle="--", label="no memory / greedy (0.5)")
+    ax.set_xscale("log")
+    Ts = sorted(set(passive.Ts) | set(active.Ts))
+    ax.set_xticks(Ts, [str(T) for T in Ts])
+    ax.minorticks_off()
+    ax.set_xlabel("T")
+    ax.set_ylabel("final success rate")
+    ax.set_ylim(-0.05, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
