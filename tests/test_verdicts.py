@@ -1,10 +1,14 @@
 """The verdict rules on hand-made numbers, each verdict derived by hand from the rule's words."""
 
+import csv
+import dataclasses
+import json
 import math
+from pathlib import Path
 
 import pytest
 
-from memrl_core.experiments.specs import GPT_1, GPT_2, LSTM
+from memrl_core.experiments.specs import GPT_1, GPT_2, LSTM, Arm, get_experiment
 from memrl_core.experiments.verdicts import (
     CLAIMS,
     NOT_REPRODUCED,
@@ -15,9 +19,15 @@ from memrl_core.experiments.verdicts import (
     Claim,
     ClaimTable,
     Estimate,
+    FindingsTable,
     Kind,
+    claims_of,
+    findings,
+    judge,
+    table1_finding,
     verdict,
 )
+from memrl_core.lengths.tasks import TABLE1
 
 
 def est(mean: float, ci95: float = 0.1, n: int = 5) -> Estimate:
@@ -142,3 +152,65 @@ def test_table_text_carries_numbers_verdicts_and_rules():
 def test_every_claim_is_well_formed():
     for c in CLAIMS:
         assert c.statement and c.paper and c.kind in RULES
+
+
+# -- the results page -------------------------------------------------------------------------
+
+def _write_passive(root: Path, success: dict[tuple[Arm, int], float]) -> None:
+    """A results folder of passive-tmaze under ``root`` with seeds 0 and 1 of each (arm, T) in
+    ``success``, every evaluation at that success rate (so the final value is that rate)."""
+    spec = get_experiment("passive-tmaze")
+    folder = root / spec.name
+    folder.mkdir(parents=True)
+    runs = {}
+    for run in spec.runs("full"):
+        rate = success.get((run.arm, run.T))
+        if rate is None or run.seed > 1:
+            continue
+        runs[run.run_id] = {"config": dataclasses.asdict(run.config())}
+        with open(folder / f"{run.run_id}.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["env_steps", "eval_success", "eval_return"])
+            w.writerows([[100, rate, rate], [200, rate, rate]])
+    (folder / "runs.json").write_text(json.dumps({"budget": "full", "runs": runs}))
+
+
+def test_judge_is_untested_while_an_arm_has_no_results():
+    c = claims_of("passive-tmaze")[2]  # GPT ahead of the LSTM
+    v = judge(c, None)
+    assert (v.word, v.reason) == (UNTESTED, "no results yet for GPT (1 layer, 1 head), LSTM")
+
+
+def test_findings_from_a_results_folder(tmp_path: Path):
+    # GPT 1.0 and LSTM 0.5 on both seeds at T = 25: intervals of half-width 0
+    _write_passive(tmp_path, {(GPT_1, 25): 1.0, (LSTM, 25): 0.5})
+    rows = findings(tmp_path, Ts=(7,))
+    passive = [f for f in rows if f.chapter == "06_passive_tmaze"]
+    assert [f.word for f in passive] == [REPRODUCED, UNTESTED, REPRODUCED]
+    assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 25"
+    assert passive[1].reason == "no tested length in the claim's range (ours: T = 25)"
+    # 2 arms x 4 lengths x 5 seeds planned, 2 x 2 written
+    assert passive[0].scale == ("T ∈ {25, 50, 100, 200} × 2 arms × 5 seeds, 4000 episodes per "
+                                "run; 4 of 40 runs in results/")
+    others = [f for f in rows[:-1] if f.chapter != "06_passive_tmaze"]
+    assert others and all(f.word == UNTESTED for f in others)  # no other folder under tmp_path
+    assert rows[-1].chapter == "04_table1"
+    areas = [f.area for f in rows]
+    assert areas == sorted(areas, key=["memory", "credit assignment", "short-term memory",
+                                       "lengths of the benchmarks"].index)
+    table = FindingsTable(rows)
+    assert table.counts()[REPRODUCED] == 2 + (rows[-1].word == REPRODUCED)
+    assert '<a href="06_passive_tmaze.html">' in table._repr_html_()
+    assert "verdict: reproduced (holds at T = 25)" in repr(table)
+
+
+def test_table1_finding_counts_comparisons():
+    by_name = {e.name: e for e in TABLE1}
+    # bsuite Memory Length at T = 7: (T, T, 1) in the paper, (7, 7, 1) ours
+    f = table1_finding((7,), [by_name["Memory Length"]])
+    assert (f.word, f.ours) == (REPRODUCED, "3 of 3 comparisons agree")
+    # Autoencode at odd T plays back 3 cards: (6, 6, 1) against the paper's (T, T, 1)
+    f = table1_finding((7,), [by_name["Memory Length"], by_name["Autoencode"]])
+    assert (f.word, f.ours) == (PARTLY, "4 of 6 comparisons agree")
+    assert f.reason == "outside the paper's range on Autoencode"
+    assert table1_finding((7,), [by_name["Reacher-pomdp"]]).word == UNTESTED  # no model

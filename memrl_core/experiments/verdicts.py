@@ -16,6 +16,11 @@ code applies.
 
 :data:`CLAIMS` holds the claims of the four experiment chapters; :func:`sweep_estimates`,
 :func:`pixel_estimates` and :func:`occlusion_estimates` turn their results into estimates.
+
+The results page of the book: :func:`findings` judges every claim on the committed results
+(:func:`judge`: ``untested`` while a sweep has no run of an arm yet), with the scale of each
+experiment (:func:`scale_of`) and its chapter (:data:`CHAPTERS`), adds the Table 1 row
+(:func:`table1_finding`, by :data:`TABLE1_RULE`), and :class:`FindingsTable` shows them.
 """
 
 from __future__ import annotations
@@ -26,10 +31,21 @@ import textwrap
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
+from pathlib import Path
 
-from memrl_core.experiments.occlusion import OCCLUSION_ARMS, OcclusionResults, summary_table
-from memrl_core.experiments.results import ExperimentResults, final_table
-from memrl_core.experiments.specs import GPT_1, GPT_2, GPT_4, LSTM, Arm
+from memrl_core.experiments.occlusion import (
+    OCCLUSION,
+    OCCLUSION_ARMS,
+    TASK_NAMES,
+    OcclusionResults,
+    load_occlusion_results,
+    summary_table,
+)
+from memrl_core.experiments.pixel import PixelBudget, PixelExperimentSpec
+from memrl_core.experiments.results import ExperimentResults, final_table, load_results
+from memrl_core.experiments.specs import GPT_1, GPT_2, GPT_4, LSTM, Arm, get_experiment
+from memrl_core.lengths.table1 import compute_table1
+from memrl_core.lengths.tasks import TABLE1, Table1Entry
 
 REPRODUCED = "reproduced"
 PARTLY = "partly reproduced"
@@ -391,3 +407,188 @@ CLAIMS: tuple[Claim, ...] = (
             "(Sec. 5.3)", Kind.ABOVE, OCCLUSION_ARMS, metric="auc", task=task, digits=0)
       for task in ("Pendulum-P", "Pendulum-V", "HalfCheetah-P")),
 )
+
+
+# -- every claim of the paper at a glance -----------------------------------------------------
+
+CHAPTERS: dict[str, str] = {
+    "passive-tmaze": "06_passive_tmaze", "active-tmaze": "07_active_tmaze",
+    "active-scaling": "07_active_tmaze", "visual-match": "08_pixel_tasks",
+    "key-to-door": "08_pixel_tasks", "occlusion": "09_occlusion", "table1": "04_table1",
+}
+"""The chapter (its notebook's name) that runs each experiment and shows its claims."""
+AREAS: dict[str, str] = {
+    "passive-tmaze": "memory", "visual-match": "memory", "active-tmaze": "credit assignment",
+    "key-to-door": "credit assignment", "active-scaling": "credit assignment",
+    "occlusion": "short-term memory", "table1": "lengths of the benchmarks",
+}
+"""What each experiment measures, as the paper groups its findings."""
+TABLE1_TS = (7, 9, 13, 17)
+"""The horizons at which the Table 1 row is judged: those of the lengths chapter's quick run."""
+TABLE1_RULE = ("Table 1 lengths: at each horizon, every row with a finite model and each of its "
+               "three lengths (l_mem(π*), m^M, c^M) whose paper entry names a number is one "
+               "comparison; it agrees when our computed length lies in the paper's range. "
+               "Reproduced: every comparison agrees; partly reproduced: some; not reproduced: "
+               "none; untested: no comparison.")
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One row of the results page: a claim, the paper's number, ours, the verdict and why,
+    the scale we ran it at, and the chapter (a notebook's name) where it is shown."""
+
+    area: str
+    statement: str
+    paper: str
+    ours: str
+    word: str
+    reason: str
+    scale: str
+    chapter: str
+
+
+def _words(values: Sequence[object]) -> str:
+    return "{" + ", ".join(str(v) for v in values) + "}"
+
+
+def _results(experiment: str, root: Path | None) -> ExperimentResults | OcclusionResults | None:
+    """The committed (``full``) results of ``experiment``; ``None`` where there are none yet."""
+    try:
+        if experiment == OCCLUSION.name:
+            return load_occlusion_results("full", root)
+        return load_results(experiment, "full", root)
+    except FileNotFoundError:
+        return None
+
+
+def scale_of(experiment: str, results: ExperimentResults | OcclusionResults | None) -> str:
+    """The full budget of ``experiment`` in words (its grid, seeds and training length) and how
+    many of its runs ``results`` holds."""
+    runs = len(results.runs) if results is not None else 0
+    if experiment == OCCLUSION.name:
+        b = OCCLUSION.full
+        grid = ", ".join(f"{TASK_NAMES[t.env]} {t.env_steps} steps" for t in b.tasks)
+        planned = f"{grid}; {len(OCCLUSION.arms)} arms × {len(b.seeds)} seeds"
+        total = len(OCCLUSION.runs("full"))
+    else:
+        spec = get_experiment(experiment)
+        b = spec.full
+        grid = (f"phase 2 ∈ {_words(b.phase2_lens)}" if isinstance(b, PixelBudget)
+                else f"T ∈ {_words(b.Ts)}")
+        planned = (f"{grid} × {len(spec.arms)} arms × {len(b.seeds)} seeds, "
+                   f"{b.num_episodes} episodes per run")
+        total = len(spec.runs("full"))
+    return f"{planned}; {runs} of {total} runs in results/"
+
+
+def estimates_of(experiment: str,
+                 results: ExperimentResults | OcclusionResults, metric: str) -> Estimates:
+    """Our numbers for a claim on ``experiment`` in ``metric``, by the chapter's estimator:
+    :func:`occlusion_estimates`, :func:`pixel_estimates` or :func:`sweep_estimates`."""
+    if isinstance(results, OcclusionResults):
+        return occlusion_estimates(results, metric)
+    if isinstance(results.spec, PixelExperimentSpec):
+        return pixel_estimates(results, metric)
+    return sweep_estimates(results, metric)
+
+
+def judge(claim: Claim, results: ExperimentResults | OcclusionResults | None) -> Verdict:
+    """:func:`verdict` of ``claim`` on ``results``; ``untested`` (instead of an error) while the
+    results hold no run of an arm the claim names, as during a sweep."""
+    estimates = {} if results is None else estimates_of(claim.experiment, results, claim.metric)
+    missing = [a.label for a in claim.arms if not estimates.get(a)]
+    if missing:
+        return Verdict(claim, UNTESTED, (), (), f"no results yet for {', '.join(missing)}")
+    return verdict(claim, estimates)
+
+
+def table1_finding(Ts: Sequence[int] = TABLE1_TS,
+                   entries: Sequence[Table1Entry] = TABLE1) -> Finding:
+    """The Table 1 row of the results page, by :data:`TABLE1_RULE` on
+    :func:`~memrl_core.lengths.table1.compute_table1` of ``entries`` at the horizons ``Ts``."""
+    agree, total, differ = 0, 0, []
+    for rows in compute_table1(Ts, entries=entries).values():
+        for row in rows:
+            for ok in row.checks().values():
+                if ok is not None:
+                    agree, total = agree + ok, total + 1
+                    if not ok and row.entry.name not in differ:
+                        differ.append(row.entry.name)
+    word = (UNTESTED if total == 0 else REPRODUCED if agree == total
+            else NOT_REPRODUCED if agree == 0 else PARTLY)
+    ours = f"{agree} of {total} comparisons agree"
+    reason = ("outside the paper's range on " + ", ".join(differ) if differ
+              else "every comparison agrees")
+    models = sum(e.has_model for e in entries)
+    return Finding(AREAS["table1"], "our computed lengths lie in the paper's hand estimates",
+                   "Table 1 (estimated by hand)", ours, word, reason,
+                   f"{models} of {len(entries)} rows with a finite model, T ∈ {_words(Ts)}",
+                   CHAPTERS["table1"])
+
+
+def findings(root: Path | None = None, Ts: Sequence[int] = TABLE1_TS) -> list[Finding]:
+    """Every claim of :data:`CLAIMS` judged on the results under ``root`` (default: the
+    committed ``results/``), grouped by area as in :data:`AREAS`, then the Table 1 row."""
+    out = []
+    for experiment in dict.fromkeys(c.experiment for c in CLAIMS):
+        results = _results(experiment, root)
+        scale = scale_of(experiment, results)
+        for claim in claims_of(experiment):
+            v = judge(claim, results)
+            out.append(Finding(AREAS[experiment], claim.statement, claim.paper, v.ours, v.word,
+                               v.reason, scale, CHAPTERS[experiment]))
+    out.sort(key=lambda f: list(AREAS.values()).index(f.area))
+    return [*out, table1_finding(Ts)]
+
+
+class FindingsTable:
+    """:func:`findings` as an HTML table (the chapter of each row a link to its page) and as
+    the same content in text (``repr``), with the rules that decided the verdicts."""
+
+    HEADER = ("area", "the paper's claim", "the paper's number", "ours", "verdict", "scale",
+              "chapter")
+
+    def __init__(self, rows: Sequence[Finding], width: int = 76) -> None:
+        self.rows = list(rows)
+        self.width = width
+
+    def counts(self) -> dict[str, int]:
+        """How many rows have each verdict, in the order reproduced, partly, not, untested."""
+        words = (REPRODUCED, PARTLY, NOT_REPRODUCED, UNTESTED)
+        return {w: sum(f.word == w for f in self.rows) for w in words}
+
+    def rules(self) -> list[str]:
+        """The rule of every kind of claim, which lengths count as tested, the Table 1 rule."""
+        return [f"{kind.value}: {RULES[kind]}" for kind in Kind] + [TESTED_RULE, TABLE1_RULE]
+
+    def _cells(self, f: Finding) -> tuple[str, ...]:
+        said = f.word if f.word == UNTESTED else f"{f.word} ({f.reason})"
+        ours = f.reason if f.word == UNTESTED else f.ours
+        return (f.area, f.statement, f.paper, ours, said, f.scale, f.chapter)
+
+    def _repr_html_(self) -> str:
+        th = "".join(f"<th>{h}</th>" for h in self.HEADER)
+        body = []
+        for f in self.rows:
+            cells = [html.escape(c) for c in self._cells(f)[:4]]
+            cells.append(f"<b>{html.escape(f.word)}</b>"
+                         + ("" if f.word == UNTESTED else f" ({html.escape(f.reason)})"))
+            cells.append(html.escape(f.scale))
+            cells.append(f'<a href="{f.chapter}.html">{html.escape(f.chapter)}</a>')
+            body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+        rules = "".join(f"<li>{html.escape(r)}</li>" for r in self.rules())
+        return (f'<div style="overflow-x: auto"><table><thead><tr>{th}</tr></thead>'
+                f"<tbody>{''.join(body)}</tbody></table></div>"
+                f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
+
+    def __repr__(self) -> str:
+        lines = []
+        for f in self.rows:
+            for name, cell in zip(self.HEADER, self._cells(f), strict=True):
+                lines += textwrap.wrap(cell, self.width, initial_indent=f"{name}: ",
+                                       subsequent_indent="    ")
+            lines.append("")
+        lines.append("How the verdicts are decided:")
+        for r in self.rules():
+            lines += textwrap.wrap(r, self.width, initial_indent="- ", subsequent_indent="  ")
+        return "\n".join(lines)
