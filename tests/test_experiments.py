@@ -39,7 +39,7 @@ from memrl_core.experiments import (  # noqa: E402
     score,
 )
 from memrl_core.experiments import specs as specs_module  # noqa: E402
-from memrl_core.plotting import plot_final_vs_T  # noqa: E402
+from memrl_core.plotting import decoupling_figure, plot_final_vs_T  # noqa: E402
 from memrl_core.widgets import precomputed_switch, train_live  # noqa: E402
 
 torch.set_num_threads(1)
@@ -81,8 +81,9 @@ def test_final_performance_rejects_bad_fraction():
         final_performance({"env_steps": np.ones(3), "m": np.ones(3)}, "m", fraction=0.0)
 
 
-def _fake_results(success: dict[tuple[Arm, int], list[float]]) -> ExperimentResults:
-    spec = get_experiment("passive-tmaze")
+def _fake_results(success: dict[tuple[Arm, int], list[float]],
+                  experiment: str = "passive-tmaze") -> ExperimentResults:
+    spec = get_experiment(experiment)
     runs = []
     for (arm, T), per_seed in success.items():
         for seed, s in enumerate(per_seed):
@@ -125,6 +126,19 @@ def test_plot_final_vs_T_draws_means_and_reference():
     np.testing.assert_allclose(lines[gpt.label].get_ydata(), [1.0, 0.75])
     np.testing.assert_allclose(lines[gpt.label].get_xdata(), [10, 20])
     np.testing.assert_allclose(lines[res.spec.reference_label].get_ydata(), [0.5, 0.5])
+    plt.close(fig)
+
+
+def test_decoupling_figure_draws_each_maze_at_its_own_T():
+    gpt_1, gpt_2 = specs_module.GPT_1, specs_module.GPT_2
+    passive = _fake_results({(gpt_1, 25): [1.0, 1.0], (gpt_1, 100): [1.0, 0.5]})
+    active = _fake_results({(gpt_2, 10): [1.0, 0.0], (gpt_2, 25): [0.5, 0.5]}, "active-tmaze")
+    fig = decoupling_figure(passive, active, gpt_1, gpt_2)
+    lines = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) > 0]
+    by_x = {tuple(ln.get_xdata()): list(ln.get_ydata()) for ln in lines}
+    assert by_x[(25, 100)] == [1.0, 0.75] and by_x[(10, 25)] == [0.5, 0.5]
+    with pytest.raises(ValueError, match="no results of LSTM"):
+        decoupling_figure(passive, active, specs_module.LSTM, gpt_2)
     plt.close(fig)
 
 
