@@ -1,6 +1,9 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: Results
+    chapters:
+      - file: notebooks/00_results
   - caption: The tasks
     chapters:
       - file: notebooks/01_tmaze
