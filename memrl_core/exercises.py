@@ -17,18 +17,23 @@ answer is right (without giving it away when it is not); it returns ``None``, ``
 ``False``. :func:`solution` returns the answer (for the instructor).
 
 For a class: :func:`assignment` draws each student's own parameters from their id (the same
-sheet every time, for the student and the instructor alike), and :func:`grade` counts the
-right answers of a sheet.
+sheet every time, for the student and the instructor alike; case and surrounding spaces of the
+id do not count), and :func:`grade` counts the right answers of a sheet. :func:`sheets` turns a
+class list (a CSV of ids) into every student's questions, :func:`grade_class` a CSV of answers
+into a CSV of marks per exercise. Answers may be integers or strings holding one (CSV cells):
+:func:`parse_answer` reads them for :func:`check` and :func:`grade` alike.
 """
 
 from __future__ import annotations
 
+import csv
 import html
 import numbers
 import textwrap
 import zlib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -174,12 +179,34 @@ def solution(name: str, **params: int) -> int:
     return int(_exercise(name, params).solve(**params))
 
 
-def check(name: str, answer: int | None, **params: int) -> bool | None:
-    """Print whether ``answer`` is right; ``None`` means not answered yet (prints the question
-    and a hint). Returns ``None``, ``True`` or ``False``."""
+Answer = int | str | None
+"""An answer as a student gives it: an integer, a string holding one (a CSV cell), or none."""
+
+
+def parse_answer(answer: object) -> int | None:
+    """The integer in ``answer``, or ``None`` for no answer (``None`` or a blank string).
+    An integer (Python's or numpy's, not a bool) is itself; a string is read as an integer
+    after stripping surrounding spaces (``" 38 "`` is 38). Anything else (``"38.7"``, 38.7,
+    ``"abc"``, ``True``) raises ``TypeError``. :func:`check` and :func:`grade` both read answers
+    with it, so they accept and refuse the same ones."""
+    if answer is None:
+        return None
+    if _is_integer(answer):
+        return int(answer)  # type: ignore[call-overload]
+    if isinstance(answer, str):
+        text = answer.strip()
+        if not text:
+            return None
+        if text.lstrip("+-").isdigit() and text.lstrip("+-").isascii():
+            return int(text)
+    raise TypeError(f"answer must be an integer, a string holding one, or None, got {answer!r}")
+
+
+def check(name: str, answer: Answer, **params: int) -> bool | None:
+    """Print whether ``answer`` (read by :func:`parse_answer`) is right; no answer prints the
+    question and a hint. Returns ``None``, ``True`` or ``False``."""
     ex = _exercise(name, params)
-    if answer is not None and not _is_integer(answer):
-        raise TypeError(f"answer must be an integer or None, got {answer!r}")
+    answer = parse_answer(answer)
     tag = f"[{name}, " + ", ".join(f"{k} = {v}" for k, v in params.items()) + "]"
     question = ex.question.format(**params)
     if answer is None:
@@ -198,28 +225,130 @@ def _say(*paragraphs: str) -> None:
     print("\n".join(textwrap.fill(p, width=88, subsequent_indent="  ") for p in paragraphs))
 
 
-def assignment(student: str) -> dict[str, dict[str, int]]:
-    """Every exercise's parameters for one student: drawn uniformly from each range by a
-    generator seeded with the CRC-32 of ``student`` (an id or a name), so the sheet is the same
-    on every machine and in every session."""
+def student_key(student: str) -> str:
+    """``student`` as the sheets and the grades know it: without surrounding spaces and in
+    lower case (``" Ada "`` is ``"ada"``)."""
     if not isinstance(student, str) or not student.strip():
         raise ValueError(f"student must be a non-empty string (an id or a name), got {student!r}")
-    rng = np.random.default_rng(zlib.crc32(student.strip().encode()))
+    return student.strip().casefold()
+
+
+def assignment(student: str) -> dict[str, dict[str, int]]:
+    """Every exercise's parameters for one student: drawn uniformly from each range by a
+    generator seeded with the CRC-32 of :func:`student_key` of ``student`` (an id or a name;
+    case and surrounding spaces do not count), so the sheet is the same on every machine and
+    in every session."""
+    rng = np.random.default_rng(zlib.crc32(student_key(student).encode()))
     return {name: {key: int(rng.integers(low, high + 1)) for key, (low, high) in ex.ranges.items()}
             for name, ex in EXERCISES.items()}
 
 
-def grade(student: str, answers: Mapping[str, int | None]) -> tuple[int, int]:
-    """``(right, total)`` for a student's ``answers`` (exercise name -> answer) to their
-    :func:`assignment`; a missing or ``None`` answer counts as not right."""
+def marks(student: str, answers: Mapping[str, Answer]) -> dict[str, bool]:
+    """Per exercise of the student's :func:`assignment`: whether ``answers`` (exercise name ->
+    answer, read by :func:`parse_answer`) has it right; a missing or blank answer is not right
+    and costs no computation."""
     unknown = set(answers) - set(EXERCISES)
     if unknown:
         raise ValueError(f"answers has unknown exercises {sorted(unknown)}; the exercises are "
                          f"{sorted(EXERCISES)}")
-    sheet = assignment(student)
-    right = sum(answers.get(name) is not None and int(answers[name]) == solution(name, **params)
-                for name, params in sheet.items())
-    return right, len(sheet)
+    given = {name: parse_answer(answer) for name, answer in answers.items()}
+    return {name: given.get(name) is not None and given[name] == solution(name, **params)
+            for name, params in assignment(student).items()}
+
+
+def grade(student: str, answers: Mapping[str, Answer]) -> tuple[int, int]:
+    """``(right, total)`` for a student's ``answers`` to their :func:`assignment` (see
+    :func:`marks`)."""
+    sheet = marks(student, answers)
+    return sum(sheet.values()), len(sheet)
+
+
+# -- a class: sheets and marks as CSV files ---------------------------------------------------
+
+def _read_csv(path: str | Path, what: str) -> list[dict[str, str]]:
+    """The rows of a CSV file with a header row holding ``id`` (a spreadsheet's byte-order mark
+    is skipped); raises ``ValueError`` naming ``what`` the file is if it has no ``id`` column or
+    repeats an id (after :func:`student_key`)."""
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+        header = reader.fieldnames or []
+    if "id" not in header:
+        raise ValueError(f"the {what} {path} needs a header row with an 'id' column, got "
+                         f"{header}")
+    keys = [student_key(r["id"] or "") for r in rows]
+    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    if repeated:
+        raise ValueError(f"the {what} {path} repeats the ids {repeated} (case and surrounding "
+                         "spaces do not count)")
+    return rows
+
+
+def _write_csv(path: str | Path, header: Sequence[str],
+               rows: Sequence[Mapping[str, object]]) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(header))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+SHEET_COLUMNS = ("id", "exercise", "parameters", "question")
+"""The columns of :func:`sheets`' output: one row per student and exercise."""
+
+
+def sheets(class_csv: str | Path, out_csv: str | Path | None = None) -> list[dict[str, str]]:
+    """Every student's sheet: for each ``id`` of ``class_csv`` (a CSV with a header row and an
+    ``id`` column; other columns are ignored) and each exercise, a row of
+    :data:`SHEET_COLUMNS` with the student's parameters (``"T=7"``) and the question filled
+    in. Written to ``out_csv`` when given."""
+    rows = []
+    for student in _read_csv(class_csv, "class list"):
+        for name, params in assignment(student["id"]).items():
+            rows.append({"id": student["id"].strip(), "exercise": name,
+                         "parameters": ", ".join(f"{k}={v}" for k, v in params.items()),
+                         "question": EXERCISES[name].question.format(**params)})
+    if out_csv is not None:
+        _write_csv(out_csv, SHEET_COLUMNS, rows)
+    return rows
+
+
+def grade_class(class_csv: str | Path, answers_csv: str | Path,
+                out_csv: str | Path | None = None) -> list[dict[str, object]]:
+    """The marks of a class. ``answers_csv``: a header row ``id`` then exercise names (any of
+    :data:`EXERCISES`), one row per student, a blank cell for no answer. Out: for each ``id``
+    of ``class_csv``, in its order, ``1`` or ``0`` per exercise, ``right``, ``total`` and
+    ``invalid`` (the exercises whose answer :func:`parse_answer` cannot read, space-separated;
+    they count 0). Ids match ignoring case and surrounding spaces; a student without a row of
+    answers gets 0 everywhere. Raises ``ValueError`` for an answer row whose id is not in the
+    class list, or an unknown exercise column. Written to ``out_csv`` when given."""
+    students = _read_csv(class_csv, "class list")
+    answer_rows = _read_csv(answers_csv, "answers file")
+    unknown = sorted(set(answer_rows[0] if answer_rows else ()) - {"id"} - set(EXERCISES))
+    if unknown:
+        raise ValueError(f"the answers file {answers_csv} has unknown exercise columns {unknown};"
+                         f" the exercises are {sorted(EXERCISES)}")
+    by_key = {student_key(r["id"]): r for r in answer_rows}
+    strangers = sorted(set(by_key) - {student_key(s["id"]) for s in students})
+    if strangers:
+        raise ValueError(f"the answers file {answers_csv} has ids not in the class list: "
+                         f"{strangers}")
+    out = []
+    for student in students:
+        given = {k: v for k, v in by_key.get(student_key(student["id"]), {}).items()
+                 if k != "id"}
+        invalid = []
+        for name, answer in given.items():
+            try:
+                parse_answer(answer)
+            except TypeError:
+                invalid.append(name)
+        right = marks(student["id"], {k: v for k, v in given.items() if k not in invalid})
+        out.append({"id": student["id"].strip(), **{k: int(v) for k, v in right.items()},
+                    "right": sum(right.values()), "total": len(right),
+                    "invalid": " ".join(invalid)})
+    if out_csv is not None:
+        _write_csv(out_csv, ("id", *EXERCISES, "right", "total", "invalid"), out)
+    return out
 
 
 def exercises_html() -> str:

@@ -1,10 +1,25 @@
 """The lab exercises: their answers against the paper's values and hand derivations, and what
 ``check`` says and refuses."""
 
+import csv
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from memrl_core.exercises import EXERCISES, assignment, check, exercises_html, grade, solution
+from memrl_core.exercises import (
+    EXERCISES,
+    SHEET_COLUMNS,
+    assignment,
+    check,
+    exercises_html,
+    grade,
+    grade_class,
+    marks,
+    parse_answer,
+    sheets,
+    solution,
+)
 
 # name -> (the answer derived by hand, as a function of the parameters; two parameter sets)
 DERIVED = {
@@ -54,10 +69,26 @@ def test_check_says_unanswered_right_and_wrong(capsys):
     assert "6 is not right" in out and "Hint:" in out
 
 
-@pytest.mark.parametrize("answer", ["5", 5.0, True])
+@pytest.mark.parametrize("answer", [5.0, 5.7, True, "5.7", "five", "5 5", "٥"])
 def test_answers_that_are_not_integers_are_refused(answer):
-    with pytest.raises(TypeError, match="answer must be an integer or None"):
+    with pytest.raises(TypeError, match="answer must be an integer, a string holding one"):
         check("passive-reward-memory", answer, T=5)
+    with pytest.raises(TypeError, match="answer must be an integer, a string holding one"):
+        grade("ada", {"passive-reward-memory": answer})
+
+
+@pytest.mark.parametrize(("answer", "value"), [("5", 5), (" 5 ", 5), ("+5", 5), ("-2", -2),
+                                               (np.int32(5), 5), ("", None), ("  ", None),
+                                               (None, None)])
+def test_check_and_grade_read_answers_alike(answer, value, capsys):
+    assert parse_answer(answer) == value
+    T = assignment("ada")["passive-reward-memory"]["T"]  # r^M = T: right only if value == T
+    right = grade("ada", {"passive-reward-memory": answer})[0] == 1
+    expected = None if value is None else value == T
+    assert check("passive-reward-memory", answer, T=T) is expected
+    assert right == (expected is True)
+    assert check("passive-reward-memory", str(T), T=T) is True
+    capsys.readouterr()
 
 
 def test_bad_names_and_parameters_are_refused():
@@ -73,7 +104,8 @@ def test_bad_names_and_parameters_are_refused():
 
 def test_an_assignment_is_a_fixed_sheet_within_the_ranges():
     sheet = assignment("ada")
-    assert sheet == assignment(" ada ") and set(sheet) == set(EXERCISES)
+    assert sheet == assignment(" ada ") == assignment("ADA") == assignment("\tAda\n")
+    assert set(sheet) == set(EXERCISES)
     for name, params in sheet.items():
         assert all(EXERCISES[name].ranges[k][0] <= v <= EXERCISES[name].ranges[k][1]
                    for k, v in params.items())
@@ -99,3 +131,67 @@ def test_the_html_table_has_a_row_per_exercise_with_its_question_escaped():
     table = exercises_html()
     assert table.count("<tr>") == len(EXERCISES) + 1  # the header row, then one per exercise
     assert "bsuite&#x27;s Umbrella Length" in table and "bsuite's" not in table
+
+
+def _csv(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def right_answer(student: str, name: str) -> int:
+    return DERIVED[name][0](**assignment(student)[name])
+
+
+def test_marks_per_exercise():
+    out = marks("grace", {"passive-reward-memory": right_answer("grace", "passive-reward-memory"),
+                          "active-policy-memory": ""})
+    assert out["passive-reward-memory"] is True and out["active-policy-memory"] is False
+    assert sum(out.values()) == 1 and set(out) == set(EXERCISES)
+
+
+def test_sheets_from_a_class_list(tmp_path: Path):
+    # a spreadsheet's byte-order mark, an extra column, spaces and capitals around the ids
+    class_csv = tmp_path / "class.csv"
+    class_csv.write_text("\ufeffid,name\n Ada ,Ada L.\nGRACE,Grace H.\n", encoding="utf-8")
+    rows = sheets(class_csv, tmp_path / "sheets.csv")
+    assert len(rows) == 2 * len(EXERCISES)
+    written = _rows(tmp_path / "sheets.csv")
+    assert tuple(written[0]) == SHEET_COLUMNS and written == rows
+    ada = {r["exercise"]: r for r in rows if r["id"] == "Ada"}
+    T = assignment("ada")["passive-reward-memory"]["T"]
+    assert ada["passive-reward-memory"]["parameters"] == f"T={T}"
+    assert f"horizon T = {T}?" in ada["passive-reward-memory"]["question"]
+
+
+def test_grade_class_writes_marks_per_exercise(tmp_path: Path):
+    class_csv = _csv(tmp_path / "class.csv", "id\n Ada \nGRACE\nalan\n")
+    p, a = "passive-reward-memory", "active-policy-memory"
+    answers_csv = _csv(tmp_path / "answers.csv",
+                       f"id,{p},{a}\n"
+                       f"ada,{right_answer('ada', p)},{right_answer('ada', a) + 1}\n"
+                       f"grace , {right_answer('grace', p)} ,38.7\n")
+    out = grade_class(class_csv, answers_csv, tmp_path / "marks.csv")
+    n = len(EXERCISES)
+    # Ada: p right, a wrong; Grace: p right (spaces stripped), a unreadable; Alan: no row
+    assert [(r["id"], r[p], r[a], r["right"], r["total"], r["invalid"]) for r in out] == [
+        ("Ada", 1, 0, 1, n, ""), ("GRACE", 1, 0, 1, n, a), ("alan", 0, 0, 0, n, "")]
+    written = _rows(tmp_path / "marks.csv")
+    assert list(written[0]) == ["id", *EXERCISES, "right", "total", "invalid"]
+    assert [r["right"] for r in written] == ["1", "1", "0"]
+
+
+def test_grade_class_refuses_files_it_cannot_match(tmp_path: Path):
+    class_csv = _csv(tmp_path / "class.csv", "id\nada\n")
+    with pytest.raises(ValueError, match=r"ids not in the class list: \['bob'\]"):
+        grade_class(class_csv, _csv(tmp_path / "a1.csv", "id\nbob\n"))
+    with pytest.raises(ValueError, match="unknown exercise columns"):
+        grade_class(class_csv, _csv(tmp_path / "a2.csv", "id,no-such-exercise\nada,1\n"))
+    with pytest.raises(ValueError, match="repeats the ids"):
+        grade_class(_csv(tmp_path / "c2.csv", "id\nada\n ADA\n"), class_csv)
+    with pytest.raises(ValueError, match="needs a header row with an 'id' column"):
+        sheets(_csv(tmp_path / "c3.csv", "student\nada\n"))
