@@ -28,7 +28,7 @@ import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
 from memrl_core.stats import mean_ci95
-from memrl_core.train import same_config
+from memrl_core.train import TrainConfig, same_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
@@ -179,8 +179,16 @@ def load_results(experiment: str, budget: str = "full",
     return ExperimentResults(spec, meta["budget"], runs, meta)
 
 
+def schedule(config: TrainConfig) -> str:
+    """The update schedule and the agent's batch and learning rate of a run, in words."""
+    agent = config.agent_config()
+    every = (f"{config.updates_per_episode:g} updates per episode" if config.updates_per_episode
+             else f"{config.updates_per_step:g} updates per environment step")
+    return f"{every}, batch of {agent.batch_size} whole episodes, learning rate {agent.lr:g}"
+
+
 def describe(results: ExperimentResults) -> str:
-    """What was run, in words: grid, seeds, budget, update ratio, and the time it took."""
+    """What was run, in words: grid, seeds, budget, update schedule, and the time it took."""
     spec = results.spec
     if not results.runs:
         return f"{spec.task} ({spec.name}, {results.budget} budget): no runs yet"
@@ -189,13 +197,13 @@ def describe(results: ExperimentResults) -> str:
     cpus = [r.meta["cpu_s"] for r in results.runs if r.meta.get("cpu_s") is not None]
     hw = results.runs[0].meta["hardware"]
     calls = results.meta.get("invocations", [])
+    config = spec.runs(results.budget)[0].config()
     return "\n".join([
         f"{spec.task} ({spec.name}, {results.budget} budget): DDQN, "
         f"arms {', '.join(a.label for a in spec.arms)}",
         f"T in {results.Ts}, seeds {sorted({r.seed for r in results.runs})}, "
-        f"{b.num_episodes} episodes per run, {b.updates_per_step} updates per environment step "
-        f"(batch of 64 whole episodes), greedy evaluation of {b.eval_episodes} episodes every "
-        f"{b.eval_every} episodes",
+        f"{b.num_episodes} episodes per run, {schedule(config)}, greedy evaluation of "
+        f"{b.eval_episodes} episodes every {b.eval_every} episodes",
         f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
         f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min; CPU time {sum(cpus) / 60:.1f} min",
         f"on {hw.get('cpu_count')} shared CPU cores ({hw.get('machine')}), "
