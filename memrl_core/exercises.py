@@ -29,6 +29,8 @@ from __future__ import annotations
 import csv
 import html
 import numbers
+import platform
+import sys
 import textwrap
 import zlib
 from collections.abc import Callable, Mapping, Sequence
@@ -349,6 +351,87 @@ def grade_class(class_csv: str | Path, answers_csv: str | Path,
     if out_csv is not None:
         _write_csv(out_csv, ("id", *EXERCISES, "right", "total", "invalid"), out)
     return out
+
+
+# -- the setup check of a lab ------------------------------------------------------------------
+
+def _check_python() -> str:
+    return f"Python {platform.python_version()} at {sys.executable}"
+
+
+def _check_torch() -> str:
+    import torch
+
+    x = torch.ones(8, 8)
+    if float((x @ x).sum()) != 512.0:
+        raise RuntimeError("a matrix product gave a wrong sum")
+    cuda = f"CUDA: {torch.cuda.get_device_name(0)}" if torch.cuda.is_available() else "no CUDA"
+    return f"torch {torch.__version__}, {torch.get_num_threads()} threads, {cuda}"
+
+
+def _check_envs() -> str:
+    import gymnasium as gym
+
+    import memrl_core.envs  # noqa: F401  (registers the memrl/ environments)
+
+    names = ("memrl/PassiveTMaze-v0", "memrl/ActiveTMaze-v0", "memrl/PassiveVisualMatch-v0",
+             "memrl/KeyToDoor-v0", "memrl/Pendulum-P-v0")
+    for name in names:
+        env = gym.make(name)
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        env.close()
+    return f"gymnasium {gym.__version__}: {len(names)} environments reset and stepped"
+
+
+def _check_mujoco() -> str:
+    import gymnasium as gym
+    import mujoco
+
+    import memrl_core.envs  # noqa: F401  (registers the memrl/ environments)
+
+    env = gym.make("memrl/HalfCheetah-P-v0")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
+    return f"mujoco {mujoco.__version__}: HalfCheetah-P reset and stepped"
+
+
+def _check_lengths() -> str:
+    got = solution("passive-reward-memory", T=4)
+    if got != 4:
+        raise RuntimeError(f"the Passive T-Maze's r^M at T = 4 came out {got}, not 4")
+    return "the length calculators answer an exercise"
+
+
+def _check_widgets() -> str:
+    import ipywidgets
+
+    ipywidgets.IntSlider(value=1)
+    return f"ipywidgets {ipywidgets.__version__} (sliders move in JupyterLab: `make lab`)"
+
+
+SETUP_CHECKS: dict[str, Callable[[], str]] = {
+    "Python": _check_python, "torch": _check_torch, "environments": _check_envs,
+    "MuJoCo": _check_mujoco, "length calculators": _check_lengths, "widgets": _check_widgets,
+}
+"""What a lab needs, each a function that returns what it found or raises what is wrong."""
+
+
+def setup_check(checks: Mapping[str, Callable[[], str]] = SETUP_CHECKS,
+                verbose: bool = True) -> dict[str, tuple[bool, str]]:
+    """Run each of ``checks`` and print a line per check, ``ok`` or ``FAILED`` with what it
+    found (a failure does not stop the others). Returns name -> ``(ok, what was found)``."""
+    found = {}
+    for name, run in checks.items():
+        try:
+            found[name] = (True, run())
+        except Exception as e:  # a check reports any failure instead of stopping the rest
+            found[name] = (False, f"{type(e).__name__}: {e}")
+        if verbose:
+            ok, text = found[name]
+            print(f"{'ok' if ok else 'FAILED':6s} {name}: {text}")
+    return found
 
 
 def exercises_html() -> str:

@@ -9,6 +9,7 @@ import pytest
 
 from memrl_core.exercises import (
     EXERCISES,
+    SETUP_CHECKS,
     SHEET_COLUMNS,
     assignment,
     check,
@@ -17,6 +18,7 @@ from memrl_core.exercises import (
     grade_class,
     marks,
     parse_answer,
+    setup_check,
     sheets,
     solution,
 )
@@ -195,3 +197,21 @@ def test_grade_class_refuses_files_it_cannot_match(tmp_path: Path):
         grade_class(_csv(tmp_path / "c2.csv", "id\nada\n ADA\n"), class_csv)
     with pytest.raises(ValueError, match="needs a header row with an 'id' column"):
         sheets(_csv(tmp_path / "c3.csv", "student\nada\n"))
+
+
+def test_setup_check_reports_every_check(capsys):
+    found = setup_check()
+    assert set(found) == set(SETUP_CHECKS)
+    assert all(ok for ok, _ in found.values()), found  # the locked environment has everything
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == len(SETUP_CHECKS) and lines[0].startswith("ok     Python: Python 3.")
+
+
+def test_setup_check_goes_on_after_a_failure(capsys):
+    def broken() -> str:
+        raise ImportError("No module named 'mujoco'")
+
+    found = setup_check({"MuJoCo": broken, "Python": SETUP_CHECKS["Python"]})
+    assert found["MuJoCo"] == (False, "ImportError: No module named 'mujoco'")
+    assert found["Python"][0] is True
+    assert capsys.readouterr().out.startswith("FAILED MuJoCo: ImportError: No module named")
