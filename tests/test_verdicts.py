@@ -214,3 +214,20 @@ def test_table1_finding_counts_comparisons():
     assert (f.word, f.ours) == (PARTLY, "4 of 6 comparisons agree")
     assert f.reason == "outside the paper's range on Autoencode"
     assert table1_finding((7,), [by_name["Reacher-pomdp"]]).word == UNTESTED  # no model
+
+
+def test_protocols_agree_when_each_arm_holds_and_fails_at_the_same_lengths():
+    """Hand-made ablation: GPT at 1.0 at T = 20 and 30 under both protocols (holds at both);
+    the LSTM at 1.0 at T = 20 but 0.5 at T = 30 under both (holds at 20, fails at 30): agree.
+    Move the LSTM's failure to T = 20 under one protocol only: the conclusion changed."""
+    from memrl_core.experiments.verdicts import PROTOCOL_CLAIMS, protocols_agree
+
+    sure, half = Estimate(1.0, 0.0, 5), Estimate(0.5, 0.1, 5)
+    lstm_same = {20: sure, 30: half}
+    ests = {c: {c.arms[0]: {20: sure, 30: sure} if c.arms[0] == GPT_1 else lstm_same}
+            for c in PROTOCOL_CLAIMS}
+    assert protocols_agree([verdict(c, e) for c, e in ests.items()])
+    flipped = dict(ests)
+    c = next(c for c in PROTOCOL_CLAIMS if c.arms[0] == LSTM and c.experiment.endswith("ours"))
+    flipped[c] = {LSTM: {20: half, 30: sure}}
+    assert not protocols_agree([verdict(c, e) for c, e in flipped.items()])

@@ -409,6 +409,26 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
+PROTOCOL_CLAIMS: tuple[Claim, ...] = tuple(
+    Claim(experiment, f"{arm.label} solves Passive T-Maze under {who} protocol",
+          "success ≈ 1 at short T (Fig. 2)", Kind.AT_LEAST, (arm,), level=0.95)
+    for arm in (GPT_1, LSTM)
+    for experiment, who in (("passive-protocol-paper", "the paper's"),
+                            ("passive-protocol-ours", "our")))
+"""The ablation of the full budgets' update protocol: the same claim judged on the runs under
+the paper's update ratio, batch and learning rate, and under ours, arm by arm."""
+
+
+def protocols_agree(verdicts: Sequence[Verdict]) -> bool:
+    """Whether the protocol ablation leaves the conclusion unchanged: for each arm, the claim
+    holds at the same tested lengths and fails at the same ones under the paper's protocol and
+    under ours (so the two verdicts are one word)."""
+    by_arm: dict[Arm, set[tuple[str, tuple[Point, ...], tuple[Point, ...]]]] = {}
+    for v in verdicts:
+        by_arm.setdefault(v.claim.arms[0], set()).add((v.word, v.holds, v.fails))
+    return all(len(outcomes) == 1 for outcomes in by_arm.values())
+
+
 # -- every claim of the paper at a glance -----------------------------------------------------
 
 CHAPTERS: dict[str, str] = {
@@ -451,8 +471,10 @@ def _words(values: Sequence[object]) -> str:
     return "{" + ", ".join(str(v) for v in values) + "}"
 
 
-def _results(experiment: str, root: Path | None) -> ExperimentResults | OcclusionResults | None:
-    """The committed (``full``) results of ``experiment``; ``None`` where there are none yet."""
+def committed_results(experiment: str,
+                      root: Path | None = None) -> ExperimentResults | OcclusionResults | None:
+    """The committed (``full``) results of ``experiment`` under ``root`` (default:
+    ``results/``); ``None`` where there are none yet."""
     try:
         if experiment == OCCLUSION.name:
             return load_occlusion_results("full", root)
@@ -531,7 +553,7 @@ def findings(root: Path | None = None, Ts: Sequence[int] = TABLE1_TS) -> list[Fi
     committed ``results/``), grouped by area as in :data:`AREAS`, then the Table 1 row."""
     out = []
     for experiment in dict.fromkeys(c.experiment for c in CLAIMS):
-        results = _results(experiment, root)
+        results = committed_results(experiment, root)
         scale = scale_of(experiment, results)
         for claim in claims_of(experiment):
             v = judge(claim, results)
