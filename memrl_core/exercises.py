@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import csv
 import html
+import math
 import numbers
 import platform
 import sys
@@ -39,6 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
+from memrl_core.experiments import EXPERIMENTS
+from memrl_core.experiments.pixel import PixelExperimentSpec
+from memrl_core.experiments.specs import get_experiment
+from memrl_core.experiments.verdicts import MIN_SEEDS, Estimate, committed_results, estimates_of
 from memrl_core.lengths import TabularPOMDP, analyze, delayed_choice_mdp, td0_backup_gaps
 from memrl_core.lengths.tasks import (
     active_tmaze,
@@ -351,6 +356,185 @@ def grade_class(class_csv: str | Path, answers_csv: str | Path,
     if out_csv is not None:
         _write_csv(out_csv, ("id", *EXERCISES, "right", "total", "invalid"), out)
     return out
+
+
+# -- predict, then train: exercises checked against the committed results ---------------------
+
+WINNERS = ("gpt", "lstm", "tie")
+READING_MARGIN = 0.05
+"""How far outside the committed 95% interval a value read off a learning curve may lie."""
+
+
+@dataclass(frozen=True)
+class Accepted:
+    """The answers the committed results support: ``words`` (of :data:`WINNERS`) or a
+    ``range`` of values, and ``why``, the committed numbers that justify them."""
+
+    why: str
+    words: frozenset[str] = frozenset()
+    range: tuple[float, float] | None = None
+
+    def __contains__(self, answer: str | float) -> bool:
+        if isinstance(answer, str):
+            return answer in self.words
+        return self.range is not None and self.range[0] <= answer <= self.range[1]
+
+
+@dataclass(frozen=True)
+class RunExercise:
+    """A "predict, then train" exercise: a question over named parameters (``params``: name ->
+    the values allowed), what to run to see the answer (``run``), and ``accept``, which reads
+    the committed results and returns the :class:`Accepted` answers, or a sentence saying why
+    it cannot yet (a sweep that has not reached those runs)."""
+
+    question: str
+    params: dict[str, tuple[int | str, ...]]
+    run: str
+    accept: Callable[..., Accepted | str]
+    answer: str  # what kind of answer, for the prompt
+
+
+def _estimates(experiment: str, length: int, encoders: tuple[str, ...],
+               root: Path | None) -> tuple[dict[str, Estimate], str] | str:
+    """The committed final success (under ``root``, default ``results/``) of ``encoders``
+    (``"gpt"``, ``"lstm"``) of ``experiment`` at ``length`` (``T`` or a phase-2 length), and
+    the numbers in words; a sentence instead while the results lack one of them (at least
+    :data:`~memrl_core.experiments.verdicts.MIN_SEEDS` seeds each)."""
+    results = committed_results(experiment, root)
+    by_arm = {} if results is None else estimates_of(experiment, results, "eval_success")
+    spec = get_experiment(experiment)
+    where = f"phase 2 = {length}" if isinstance(spec, PixelExperimentSpec) else f"T = {length}"
+    out, words = {}, []
+    for arm in (a for a in spec.arms if ("lstm" if a.encoder == "lstm" else "gpt") in encoders):
+        e = by_arm.get(arm, {}).get(length)
+        if e is None or e.n < MIN_SEEDS:
+            return (f"the committed results of {experiment} have no {arm.label} runs at {where}"
+                    f" from {MIN_SEEDS} seeds yet (its sweep may still be running)")
+        out["lstm" if arm.encoder == "lstm" else "gpt"] = e
+        words.append(f"{arm.label} {e.mean:.2f} ± {e.ci95:.2f} ({e.n} seeds)")
+    return out, f"committed final success at {where}: " + ", ".join(words)
+
+
+def accepted_winner(experiment: str, length: int, root: Path | None = None) -> Accepted | str:
+    """The winner by the committed results: ``gpt`` (or ``lstm``) where its 95% interval of
+    the final success lies wholly above the other's, ``tie`` where they overlap (the rule of
+    the "above" claims, :data:`memrl_core.experiments.verdicts.RULES`)."""
+    found = _estimates(experiment, length, ("gpt", "lstm"), root)
+    if isinstance(found, str):
+        return found
+    e, why = found
+    word = ("gpt" if e["gpt"].low > e["lstm"].high else "lstm" if e["lstm"].low > e["gpt"].high
+            else "tie")
+    return Accepted(why, words=frozenset({word}))
+
+
+def accepted_success(experiment: str, length: int, encoder: str,
+                     root: Path | None = None) -> Accepted | str:
+    """The final success of ``encoder`` that the committed results support: their 95% interval
+    over seeds, widened by :data:`READING_MARGIN` on each side and kept within [0, 1]."""
+    found = _estimates(experiment, length, (encoder,), root)
+    if isinstance(found, str):
+        return found
+    e, why = found[0][encoder], found[1]
+    low, high = max(0.0, e.low - READING_MARGIN), min(1.0, e.high + READING_MARGIN)
+    return Accepted(why, range=(round(low, 2), round(high, 2)))
+
+
+_COMMON_TS = tuple(T for T in EXPERIMENTS["passive-tmaze"].full.Ts
+                   if T in EXPERIMENTS["active-tmaze"].full.Ts)
+_PIXEL_LENGTHS = EXPERIMENTS["visual-match"].full.phase2_lens  # type: ignore[attr-defined]
+_WINNER = "'gpt', 'lstm' or 'tie' (their 95% intervals overlap)"
+_LIVE = ("With a kernel, train both encoders at this T with the live-training widget of the "
+         "{chapter} chapter (the quick budget) and compare your runs with the committed curves "
+         "drawn behind them.")
+
+RUN_EXERCISES: dict[str, RunExercise] = {
+    "passive-winner": RunExercise(
+        question="Predict, then train. Passive T-Maze, T = {T}: its memory length is T, its "
+                 "credit-assignment length 1. Which encoder ends with the higher final success "
+                 f"rate: {_WINNER}?",
+        params={"T": _COMMON_TS}, run=_LIVE.format(chapter="Passive T-Maze"),
+        accept=lambda T: accepted_winner("passive-tmaze", T), answer=_WINNER),
+    "active-winner": RunExercise(
+        question="Predict, then train. Active T-Maze, the same T = {T}: now both its memory and "
+                 "its credit-assignment length are T. Which encoder ends with the higher final "
+                 f"success rate: {_WINNER}? Compare with your prediction for the Passive T-Maze.",
+        params={"T": _COMMON_TS}, run=_LIVE.format(chapter="Active T-Maze"),
+        accept=lambda T: accepted_winner("active-tmaze", T), answer=_WINNER),
+    "pixel-winner": RunExercise(
+        question="Predict, then look. {task} with a phase 2 of {length} steps (Visual Match "
+                 "tests memory, Key-to-Door credit assignment). Which encoder ends with the "
+                 f"higher final success rate: {_WINNER}?",
+        params={"task": ("visual-match", "key-to-door"), "length": _PIXEL_LENGTHS},
+        run="Move the learning-curve slider of the pixel-task chapter to this length and read "
+            "both curves at the end of training.",
+        accept=lambda task, length: accepted_winner(task, length), answer=_WINNER),
+    "passive-gpt-success": RunExercise(
+        question="Predict, then train. What final success rate (a number in [0, 1]) does GPT "
+                 "reach on the Passive T-Maze at T = {T} with the full budget?",
+        params={"T": EXPERIMENTS["passive-tmaze"].full.Ts},
+        run="Train GPT at this T with the live-training widget of the Passive T-Maze chapter: "
+            "the committed full-budget curve is drawn behind your quick run; read its end.",
+        accept=lambda T: accepted_success("passive-tmaze", T, "gpt"),
+        answer="a number in [0, 1]"),
+}
+
+
+def _run_exercise(name: str, params: Mapping[str, int | str]) -> RunExercise:
+    if not isinstance(name, str) or name not in RUN_EXERCISES:
+        raise ValueError(f"name must be one of {sorted(RUN_EXERCISES)}, got {name!r}")
+    ex = RUN_EXERCISES[name]
+    if set(params) != set(ex.params):
+        raise ValueError(f"exercise {name!r} takes the parameters {sorted(ex.params)}, got "
+                         f"{sorted(params)}")
+    for key, allowed in ex.params.items():
+        if params[key] not in allowed or isinstance(params[key], bool):
+            raise ValueError(f"{key} must be one of {allowed} for exercise {name!r}, got "
+                             f"{params[key]!r}")
+    return ex
+
+
+def parse_prediction(answer: object, words: bool) -> str | float | None:
+    """A prediction as :func:`predict` reads it: ``None`` or a blank string for none; one of
+    :data:`WINNERS` (case and spaces do not count) where ``words``, else a number in [0, 1]
+    (a string holding one is read too). Anything else raises ``TypeError``."""
+    if answer is None or (isinstance(answer, str) and not answer.strip()):
+        return None
+    if words:
+        if isinstance(answer, str) and answer.strip().casefold() in WINNERS:
+            return answer.strip().casefold()
+        raise TypeError(f"answer must be one of {WINNERS} or None, got {answer!r}")
+    try:
+        value = float(answer) if isinstance(answer, (str, numbers.Real)) else math.nan
+    except ValueError:
+        value = math.nan
+    if isinstance(answer, bool) or not 0.0 <= value <= 1.0:
+        raise TypeError(f"answer must be a number in [0, 1] or None, got {answer!r}")
+    return value
+
+
+def predict(name: str, answer: str | float | None, **params: int | str) -> bool | None:
+    """Check a prediction of :data:`RUN_EXERCISES` against the committed results. No answer:
+    prints the question and what to run. An answer: prints whether the committed results
+    support it and the numbers that decide it (the prediction is made; now compare). Returns
+    ``None`` (no answer, or no committed results yet: it says why), ``True`` or ``False``."""
+    ex = _run_exercise(name, params)
+    answer = parse_prediction(answer, words=ex.answer == _WINNER)
+    tag = f"[{name}, " + ", ".join(f"{k} = {v}" for k, v in params.items()) + "]"
+    if answer is None:
+        _say(f"{tag} not answered yet: set `answer` to {ex.answer} and run the cell again.",
+             f"Question: {ex.question.format(**params)}", f"Then: {ex.run}")
+        return None
+    accepted = ex.accept(**params)
+    if isinstance(accepted, str):
+        _say(f"{tag} cannot be checked yet: {accepted}.")
+        return None
+    ok = answer in accepted
+    target = (" or ".join(sorted(accepted.words)) if accepted.range is None
+              else f"a value in [{accepted.range[0]:.2f}, {accepted.range[1]:.2f}]")
+    _say(f"{tag} {answer} {'agrees' if ok else 'does not agree'} with the committed results "
+         f"({target}): {accepted.why}.", f"Now: {ex.run}")
+    return ok
 
 
 # -- the setup check of a lab ------------------------------------------------------------------

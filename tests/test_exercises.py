@@ -2,15 +2,20 @@
 ``check`` says and refuses."""
 
 import csv
+import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from memrl_core import exercises
 from memrl_core.exercises import (
     EXERCISES,
     SETUP_CHECKS,
     SHEET_COLUMNS,
+    accepted_success,
+    accepted_winner,
     assignment,
     check,
     exercises_html,
@@ -18,10 +23,13 @@ from memrl_core.exercises import (
     grade_class,
     marks,
     parse_answer,
+    predict,
     setup_check,
     sheets,
     solution,
 )
+from memrl_core.experiments import EXPERIMENTS as EXPERIMENTS_BY_NAME
+from memrl_core.experiments.verdicts import committed_results
 
 # name -> (the answer derived by hand, as a function of the parameters; two parameter sets)
 DERIVED = {
@@ -215,3 +223,75 @@ def test_setup_check_goes_on_after_a_failure(capsys):
     assert found["MuJoCo"] == (False, "ImportError: No module named 'mujoco'")
     assert found["Python"][0] is True
     assert capsys.readouterr().out.startswith("FAILED MuJoCo: ImportError: No module named")
+
+
+# -- predict, then train ----------------------------------------------------------------------
+
+def _write_passive(root: Path, success: dict[tuple[str, int], float]) -> None:
+    """passive-tmaze results under ``root``: seeds 0 and 1 of each (encoder, T) in
+    ``success``, every evaluation at that success rate (the final value, with a 0 interval)."""
+    spec = EXPERIMENTS_BY_NAME["passive-tmaze"]
+    folder = root / spec.name
+    folder.mkdir(parents=True)
+    runs = {}
+    for run in spec.runs("full"):
+        rate = success.get((run.arm.encoder, run.T))
+        if rate is None or run.seed > 1:
+            continue
+        runs[run.run_id] = {"config": dataclasses.asdict(run.config())}
+        (folder / f"{run.run_id}.csv").write_text(
+            f"env_steps,eval_success,eval_return\n100,{rate},{rate}\n200,{rate},{rate}\n")
+    (folder / "runs.json").write_text(json.dumps({"budget": "full", "runs": runs}))
+
+
+@pytest.fixture
+def committed(tmp_path: Path, monkeypatch) -> Path:
+    # GPT 1.0 and the LSTM 0.5 at T = 25; both 0.5 at T = 50; nothing at T = 100
+    _write_passive(tmp_path, {("gpt", 25): 1.0, ("lstm", 25): 0.5, ("gpt", 50): 0.5,
+                              ("lstm", 50): 0.5})
+    monkeypatch.setattr(exercises, "committed_results",
+                        lambda experiment, root=None: committed_results(experiment, tmp_path))
+    return tmp_path
+
+
+def test_accepted_answers_come_from_the_committed_results(committed: Path):
+    assert accepted_winner("passive-tmaze", 25).words == {"gpt"}  # [1, 1] above [0.5, 0.5]
+    assert accepted_winner("passive-tmaze", 50).words == {"tie"}  # the same interval
+    assert "no LSTM runs at T = 100" in accepted_winner("passive-tmaze", 100)
+    success = accepted_success("passive-tmaze", 25, "gpt")
+    assert success.range == (0.95, 1.0)  # [1 - 0 - 0.05, min(1, 1 + 0 + 0.05)]
+    assert 0.96 in success and 0.9 not in success and "gpt" not in success
+
+
+def test_predict_says_whether_the_committed_results_agree(committed: Path, capsys):
+    assert predict("passive-winner", None, T=25) is None
+    out = " ".join(capsys.readouterr().out.split())
+    assert "not answered yet" in out and "Passive T-Maze, T = 25" in out
+    assert predict("passive-winner", " GPT ", T=25) is True
+    assert "gpt agrees with the committed results (gpt)" in capsys.readouterr().out
+    assert predict("passive-winner", "lstm", T=25) is False
+    assert predict("passive-winner", "tie", T=50) is True
+    assert predict("passive-gpt-success", "0.97", T=25) is True
+    assert predict("passive-gpt-success", 0.9, T=25) is False
+    capsys.readouterr()
+    assert predict("passive-winner", "gpt", T=100) is None
+    assert "cannot be checked yet" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("name", "answer"), [("passive-winner", "maybe"),
+                                              ("passive-winner", 1),
+                                              ("passive-gpt-success", 1.5),
+                                              ("passive-gpt-success", "high"),
+                                              ("passive-gpt-success", True)])
+def test_predictions_of_the_wrong_kind_are_refused(name, answer):
+    with pytest.raises(TypeError, match="answer must be"):
+        predict(name, answer, T=25)
+
+
+def test_run_exercises_refuse_bad_names_and_parameters():
+    with pytest.raises(ValueError, match="name must be one of"):
+        predict("no-such-exercise", None, T=25)
+    with pytest.raises(ValueError, match=r"T must be one of \(25, 50, 100\)"):
+        predict("passive-winner", None, T=10)
+    with pytest.raises(ValueError, match="takes the parameters"):
+        predict("pixel-winner", None, T=25)
