@@ -6,9 +6,13 @@
   "versions": python/torch/numpy/gymnasium/memrl_core, "device", "hardware"}``;
 * ``log.csv``: one row per evaluation, columns :data:`LOG_COLUMNS` then the agent's losses
   (means since the previous row; ``nan`` in the row before any update);
-* ``checkpoint.pt``: everything the run needs to go on, written after every evaluation
-  atomically (a temporary file, then ``os.replace``);
-* ``done``: an empty marker, last.
+* ``checkpoint.pt``: everything the run needs to go on, and its config, written after every
+  evaluation;
+* ``done``: an empty marker, last;
+* ``.lock``: held (``flock``) by the one process that trains the folder.
+
+Every file is written whole or not at all (:func:`atomic_write`), and a damaged one is named in
+the error that refuses it.
 
 Calling ``train`` again on the same folder returns at once if ``done`` is there, or resumes
 from ``checkpoint.pt``: on CPU with the same config a run killed at any moment (even ``kill -9``)

@@ -9,7 +9,8 @@ with the same config (committed results on a fresh checkout) is not trained agai
 Independent runs go to a pool of ``workers`` processes (each torch with one thread, the fastest
 for these small models), smaller ``T`` first (a sweep cut short still has whole curves at the
 small ``T``) and the longest first within one ``T``; a run asked for by several experiments
-(the GPT (2, 2) runs of ``active-tmaze`` and ``active-scaling``) trains once. After each run
+(the GPT (2, 2) runs of ``active-tmaze`` and ``active-scaling``) trains once. The workers end
+when the ``reproduce`` process does, even by ``kill -9``. After each run
 finishes, its log is copied to ``results/<experiment>/<run-id>.csv`` of every experiment that
 uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results`).
 """
