@@ -156,7 +156,7 @@ def test_spec_grids(budget):
             assert (c.env, c.T, c.encoder, c.layers, c.seed) == (
                 spec.env, r.T, r.arm.encoder, r.arm.layers, r.seed)
             assert c.algo == "ddqn" and "epsilon_end" not in c.agent  # 1/T, paper App. D.1
-            if budget == "full" and spec.name != "passive-protocol-paper":
+            if budget == "full" and spec.name in ("passive-tmaze", "passive-protocol-ours"):
                 # the CPU protocol: one update per episode, batch 32, lr 1e-3
                 assert c.updates_per_episode == 1.0
                 assert (c.agent["batch_size"], c.agent["lr"]) == (32, 1e-3)
@@ -188,7 +188,7 @@ def test_runs_shared_between_experiments_have_one_config():
     # the Active T-Maze's GPT (2, 2) runs are the scaling experiment's too
     active = {r.run_id for r in get_experiment("active-tmaze").runs("full")}
     scaling = {r.run_id for r in get_experiment("active-scaling").runs("full")}
-    assert {"active-T10-gpt-2l2h-s0", "active-T25-gpt-2l2h-s2"} <= active & scaling
+    assert {"active-T10-gpt-2l2h-s0", "active-T20-gpt-2l2h-s2"} <= active & scaling
 
 
 def test_bad_names_raise():

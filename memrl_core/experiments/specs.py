@@ -9,23 +9,25 @@ and 5). The grid, the seeds, the episode budget and the evaluation schedule form
 * ``quick``: seconds to a minute, for CI and for the live widgets of the chapters;
 * ``full``: what produced the committed results in ``results/<experiment>/``.
 
-The ``full`` budgets are bent from the paper's (8000 episodes on Passive and 4000 on Active
-T-Maze, ``T`` up to 1500 and 500, 10 seeds, 0.25 gradient updates per environment step, batch
-64, learning rate 3e-4, on GPUs for days) to fit an afternoon of a 2-core CPU:
+The ``full`` budget of ``passive-tmaze`` is bent from the paper's protocol (8000 episodes,
+``T`` up to 1500, 10 seeds, 0.25 gradient updates per environment step, batch 64, learning rate
+3e-4, on GPUs for days) to fit an afternoon of a 2-core CPU:
 
 * **one update per episode** instead of 0.25 per step (``T / 4`` per episode). The paper's ratio
   makes the cost of a sweep grow as ``T^2``; a fixed number per episode makes it linear. What a
   run needs is mostly *episodes*, not updates: with ``epsilon = 1/T`` an episode tries a random
   action at the junction with probability ``~1/T``, which is how the agent discovers the goal
-  cells at all, so the episodes, not the updates, set the pace;
+  cells at all;
 * batch 32 and learning rate 1e-3 (fewer, larger steps);
-* half the paper's episodes (4000 and 2000), ``T <= 200`` passive and ``T <= 100`` active, 5
-  seeds instead of 10, bfloat16 autocast in the updates.
+* half the paper's episodes (4000), ``T <= 200``, 5 seeds instead of 10, bfloat16 autocast in
+  the updates.
 
 ``passive-protocol-paper`` and ``passive-protocol-ours`` are the ablation of the first two
 bends: the same 1000 episodes at ``T = 20, 30`` under the paper's update ratio, batch and
-learning rate, and under ours. The epsilon schedule stays the paper's
-``linear(1, 1/T, 0.1 * num_episodes)`` everywhere.
+learning rate, and under ours. The Active T-Maze sweeps (``active-tmaze``, ``active-scaling``)
+keep, until they are re-run, the budget of their committed results: the paper's update ratio,
+batch and learning rate, 300 episodes, ``T`` = 10 and 20, 5 seeds, bfloat16. The epsilon
+schedule is the paper's ``linear(1, 1/T, 0.1 * num_episodes)`` everywhere.
 
 Each (experiment, arm, ``T``, seed) is a :class:`RunSpec` whose :meth:`RunSpec.config` is a
 :class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
@@ -189,7 +191,9 @@ def _ours(Ts: tuple[int, ...], num_episodes: int) -> Budget:
                   updates_per_episode=1.0)
 
 
-_ACTIVE_TS = (10, 25, 50, 100)
+_ACTIVE_300 = Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5)
+"""The Active T-Maze sweeps' budget until they are re-run under the CPU protocol: the paper's
+update ratio, batch and learning rate, 300 episodes, ``T`` = 10, 20."""
 _PROTOCOL_TS = (20, 30)
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
@@ -202,15 +206,13 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     ExperimentSpec(
         name="active-tmaze",
         title="Credit assignment: Active T-Maze (paper's Fig. 4 left)",
-        env=ACTIVE, arms=(LSTM, GPT_2), quick=_QUICK,
-        full=_ours(_ACTIVE_TS, 2000), agent=OUR_AGENT,
+        env=ACTIVE, arms=(LSTM, GPT_2), quick=_QUICK, full=_ACTIVE_300, agent=PAPER_AGENT,
         reference=0.5, reference_label="greedy for immediate reward (0.5)"),
     ExperimentSpec(
         name="active-scaling",
         title="Layers and heads: GPT (1,1), (2,2), (4,4) on Active T-Maze (paper's Fig. 5)",
-        env=ACTIVE, arms=(GPT_1, GPT_2, GPT_4), quick=_QUICK,
-        full=_ours(_ACTIVE_TS[:2], 2000), agent=OUR_AGENT,
-        reference=0.5, reference_label="greedy for immediate reward (0.5)"),
+        env=ACTIVE, arms=(GPT_1, GPT_2, GPT_4), quick=_QUICK, full=_ACTIVE_300,
+        agent=PAPER_AGENT, reference=0.5, reference_label="greedy for immediate reward (0.5)"),
     ExperimentSpec(
         name="passive-protocol-paper",
         title="Ablation: the paper's 0.25 updates per step, batch 64, lr 3e-4 (1000 episodes)",
