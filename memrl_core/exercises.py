@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import csv
 import html
+import json
 import math
 import numbers
 import platform
@@ -36,6 +37,7 @@ import textwrap
 import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -593,6 +595,24 @@ def _check_widgets() -> str:
 
     ipywidgets.IntSlider(value=1)
     return f"ipywidgets {ipywidgets.__version__} (sliders move in JupyterLab: `make lab`)"
+
+
+def execution_seconds(notebook: str | Path) -> float:
+    """The seconds the code cells of ``notebook`` (an ``.ipynb``) took when it was last
+    executed: the sum over cells of the time from ``iopub.execute_input`` to
+    ``shell.execute_reply``, as nbclient records them in each cell's ``execution`` metadata.
+    Raises ``ValueError`` if no cell has that record (a notebook never executed by nbclient)."""
+    cells = json.loads(Path(notebook).read_text())["cells"]
+    spans = [c.get("metadata", {}).get("execution", {}) for c in cells
+             if c["cell_type"] == "code"]
+    def when(stamp: str) -> datetime:
+        return datetime.fromisoformat(stamp.replace("Z", "+00:00"))  # Python 3.10 wants +00:00
+
+    seconds = [(when(e["shell.execute_reply"]) - when(e["iopub.execute_input"])).total_seconds()
+               for e in spans if "iopub.execute_input" in e and "shell.execute_reply" in e]
+    if not seconds:
+        raise ValueError(f"{notebook} has no execution times: execute it with `make sync`")
+    return sum(seconds)
 
 
 SETUP_CHECKS: dict[str, Callable[[], str]] = {

@@ -18,6 +18,7 @@ from memrl_core.exercises import (
     accepted_winner,
     assignment,
     check,
+    execution_seconds,
     exercises_html,
     grade,
     grade_class,
@@ -295,3 +296,20 @@ def test_run_exercises_refuse_bad_names_and_parameters():
         predict("passive-winner", None, T=10)
     with pytest.raises(ValueError, match="takes the parameters"):
         predict("pixel-winner", None, T=25)
+
+
+def test_execution_seconds_sums_the_recorded_cell_times(tmp_path: Path):
+    def cell(start: str, end: str) -> dict:
+        return {"cell_type": "code", "metadata": {"execution": {
+            "iopub.execute_input": start, "shell.execute_reply": end}}}
+
+    nb = {"cells": [cell("2026-12-16T10:00:00.000Z", "2026-12-16T10:00:00.500Z"),
+                    {"cell_type": "markdown", "metadata": {}},
+                    {"cell_type": "code", "metadata": {}},  # no record: not counted
+                    cell("2026-12-16T10:00:01.000Z", "2026-12-16T10:00:03.250Z")]}
+    path = tmp_path / "nb.ipynb"
+    path.write_text(json.dumps(nb))
+    assert execution_seconds(path) == 0.5 + 2.25
+    path.write_text(json.dumps({"cells": nb["cells"][1:3]}))
+    with pytest.raises(ValueError, match="no execution times"):
+        execution_seconds(path)
