@@ -28,7 +28,7 @@ import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
 from memrl_core.stats import mean_ci95
-from memrl_core.train import TrainConfig, same_config
+from memrl_core.train import TrainConfig, atomic_write, same_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
@@ -125,17 +125,20 @@ def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float
 
 
 def write_run_csv(path: Path, run_id_fields: dict[str, Any], rows: list[dict[str, float]]) -> None:
-    """Write one run's log rows, prefixed with its identifying columns (``ID_COLUMNS``)."""
+    """Write one run's log rows, prefixed with its identifying columns (``ID_COLUMNS``), whole
+    or not at all (:func:`~memrl_core.train.atomic_write`)."""
     metric_cols = [k for k in rows[0] if k not in RESULT_COLUMNS]
     cols = [*RESULT_COLUMNS, *metric_cols]
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        for row in rows:
-            w.writerow({**run_id_fields, **{k: repr(float(row[k])) for k in cols
-                                            if k not in ID_COLUMNS}})
-    tmp.replace(path)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=cols)
+            w.writeheader()
+            for row in rows:
+                w.writerow({**run_id_fields, **{k: repr(float(row[k])) for k in cols
+                                                if k not in ID_COLUMNS}})
+
+    atomic_write(path, write)
 
 
 def read_run_csv(path: Path) -> dict[str, np.ndarray]:
