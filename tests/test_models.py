@@ -1,4 +1,5 @@
-"""The sequence encoders' contract: incremental form = full forward, causality, masks, PE."""
+"""The sequence encoders' contract (every registered encoder is a ``SeqEncoder``; incremental
+form = full forward, causality, masks), PE, dropout, embedders."""
 
 import copy
 import math
@@ -8,36 +9,49 @@ import pytest
 import torch
 
 from memrl_core.models import (
+    SEQ_ENCODERS,
     GPTEncoder,
     HistoryEncoder,
     LSTMEncoder,
     ModelConfig,
     PixelEmbedder,
+    SeqEncoder,
     sinusoidal_positions,
 )
 from memrl_core.models.gpt import Dropout
 
 torch.set_num_threads(1)
 
-ENCODERS = [
-    ("lstm1", lambda: LSTMEncoder(12, 128, 1)),
-    ("lstm2", lambda: LSTMEncoder(12, 128, 2)),
-    ("gpt11", lambda: GPTEncoder(12, 128, 1, 1, 0.1, max_len=40)),
-    ("gpt22", lambda: GPTEncoder(12, 128, 2, 2, 0.1, max_len=40)),
-    ("gpt44", lambda: GPTEncoder(12, 128, 4, 4, 0.1, max_len=40)),
-]
+CONFIGS = {
+    "lstm1": ModelConfig(encoder="lstm", layers=1),
+    "lstm2": ModelConfig(encoder="lstm", layers=2),
+    "gpt11": ModelConfig(encoder="gpt", layers=1, heads=1),
+    "gpt22": ModelConfig(encoder="gpt", layers=2, heads=2),
+    "gpt44": ModelConfig(encoder="gpt", layers=4, heads=4),
+}
+ENCODERS = [(name, lambda cfg=cfg: SEQ_ENCODERS[cfg.encoder](12, cfg, 40))
+            for name, cfg in CONFIGS.items()]
+
+
+def test_every_registered_encoder_is_tested():
+    assert {cfg.encoder for cfg in CONFIGS.values()} == set(SEQ_ENCODERS)
+    assert not isinstance(torch.nn.Linear(12, 128), SeqEncoder)  # no step, no initial_state
 
 
 @pytest.mark.parametrize("make", [m for _, m in ENCODERS], ids=[n for n, _ in ENCODERS])
 def test_step_equals_forward(make):
+    """The ``SeqEncoder`` contract: forward ``[B, L, F] -> [B, L, out_dim]``, and ``step`` from
+    ``initial_state`` gives forward's outputs one at a time."""
     torch.manual_seed(0)
     enc = make().eval()
+    assert isinstance(enc, SeqEncoder) and enc.out_dim == 128
     x = torch.randn(3, 30, 12)
     with torch.no_grad():
         z = enc(x)
         state, ys = enc.initial_state(3), []
         for t in range(30):
             y, state = enc.step(x[:, t], state)
+            assert y.shape == (3, 128)
             ys.append(y)
     assert z.shape == (3, 30, 128)
     assert torch.allclose(torch.stack(ys, 1), z, atol=1e-5, rtol=0)

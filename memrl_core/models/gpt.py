@@ -9,11 +9,10 @@ embedding, the residual branches and the attention weights. Pre-LayerNorm blocks
     u'' = u' + Dropout(MLP(LN(u')))         MLP: Linear(D, 4D) GELU Linear(4D, D)
     z_t = LN(u_N)
 
-``SeqEncoder`` contract (shared with :mod:`memrl_core.models.lstm`): ``forward(x [B, T, F], mask)
--> [B, T, D]``; ``initial_state(batch_size)``; ``step(x_t [B, F], state) -> (z_t [B, D], state)``
-with a key/value cache (each step attends to the cached keys/values of all earlier steps), equal
-to ``forward`` to 1e-5 in ``eval()`` mode. Padding is on the right, so the causal mask already
-hides it from valid steps; outputs at ``mask = False`` are set to zero. Attention runs through
+A :class:`~memrl_core.models.protocol.SeqEncoder` (shapes, ``step`` and ``mask`` there). The
+state is the position ``t`` and a key/value cache per block: each ``step`` attends to the cached
+keys and values of all earlier steps. Padding is on the right, so the causal mask already hides
+it from the real steps. Attention runs through
 ``torch.nn.functional.scaled_dot_product_attention`` (fused kernels where available).
 """
 

@@ -3,6 +3,8 @@
 A history ``h_t = (o_1, a_1, ..., a_{t-1}, o_t)`` is read as the sequence of inputs
 ``x_s = [emb_o(o_s), emb_a(a_{s-1})]`` (``a_0 = 0``), and ``z_t = f_phi(h_t)`` is the sequence
 model's output at step ``t``. Actor and critic heads read ``z_t``; one encoder is shared by both.
+The sequence model is chosen by name from :data:`SEQ_ENCODERS`; every one keeps the
+:class:`~memrl_core.models.protocol.SeqEncoder` contract.
 
 :class:`ModelConfig` holds the paper's defaults (Tables 2 and 3): embedding sizes 32/16 for the
 LSTM, 64/64 for GPT, 100/0 for pixels; hidden size 128; GPT dropout 0.1.
@@ -11,6 +13,7 @@ LSTM, 64/64 for GPT, 100/0 for pixels; hidden size 128; GPT dropout 0.1.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,8 +25,20 @@ from torch import nn
 from memrl_core.models.embedders import PixelEmbedder, VectorEmbedder
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.models.lstm import LSTMEncoder
+from memrl_core.models.protocol import SeqEncoder
 
-ENCODERS = ("lstm", "gpt")
+SeqEncoderFactory = Callable[[int, "ModelConfig", int], SeqEncoder]
+"""``factory(input_dim, cfg, max_len)``: a sequence model reading ``input_dim`` features per
+step, sized by ``cfg``, for sequences of at most ``max_len`` steps (GPT's positional table; the
+LSTM has no such limit)."""
+
+SEQ_ENCODERS: dict[str, SeqEncoderFactory] = {
+    "lstm": lambda input_dim, cfg, max_len: LSTMEncoder(input_dim, cfg.hidden_size, cfg.layers),
+    "gpt": lambda input_dim, cfg, max_len: GPTEncoder(input_dim, cfg.hidden_size, cfg.layers,
+                                                      cfg.heads, cfg.dropout, max_len),
+}
+"""The sequence models by name: the LSTM of Table 2 and the GPT of Table 3."""
+ENCODERS = tuple(SEQ_ENCODERS)
 EMBEDDERS = ("auto", "vector", "pixel")
 # (obs, act) embedding sizes of the paper's Tables 2 (LSTM) and 3 (Transformer)
 PAPER_EMBED = {"lstm": (32, 16), "gpt": (64, 64)}
@@ -33,7 +48,8 @@ PAPER_EMBED = {"lstm": (32, 16), "gpt": (64, 64)}
 class ModelConfig:
     """The history encoder's hyperparameters; ``None`` means the paper's value for the encoder."""
 
-    encoder: str = field(default="lstm", metadata={"help": "sequence model: lstm | gpt"})
+    encoder: str = field(default="lstm", metadata={
+        "help": f"sequence model: {' | '.join(ENCODERS)}"})
     layers: int = field(default=1, metadata={"help": "LSTM/GPT layers (paper: 1, 2, 4)"})
     heads: int = field(default=1, metadata={"help": "GPT attention heads H (paper: 1, 2, 4)"})
     hidden_size: int = field(default=128, metadata={"help": "sequence model width (paper: 128)"})
@@ -73,7 +89,8 @@ def action_dim(action_space: gym.Space) -> int:
 
 
 class HistoryEncoder(nn.Module):
-    """``z = f_phi(h)``: embed ``(o_t, a_{t-1})`` then run the sequence model (``SeqEncoder``).
+    """``z = f_phi(h)``: embed ``(o_t, a_{t-1})`` then run the sequence model (a
+    :class:`~memrl_core.models.protocol.SeqEncoder`, whose state ``step`` carries).
 
     ``forward(obs [B, L, *obs], prev_act [B, L, A], mask) -> z [B, L, D]``;
     ``step(obs_t [B, *obs], prev_act_t [B, A], state) -> (z_t [B, D], state)``;
@@ -109,11 +126,7 @@ class HistoryEncoder(nn.Module):
             self.act_embedder = None
             width = self.obs_embedder.out_dim
         self.pixel = pixel
-        if cfg.encoder == "lstm":
-            self.seq: nn.Module = LSTMEncoder(width, cfg.hidden_size, cfg.layers)
-        else:
-            self.seq = GPTEncoder(width, cfg.hidden_size, cfg.layers, cfg.heads, cfg.dropout,
-                                  max_len)
+        self.seq: SeqEncoder = SEQ_ENCODERS[cfg.encoder](width, cfg, max_len)
         self.out_dim = cfg.hidden_size
 
     def action_features(self, actions: torch.Tensor) -> torch.Tensor:

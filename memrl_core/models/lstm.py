@@ -1,17 +1,8 @@
 """LSTM sequence encoder (Ni et al. 2023, App. D.1, Table 2: hidden size 128, 1, 2 or 4 layers).
 
-``SeqEncoder`` contract (shared with :mod:`memrl_core.models.gpt`):
-
-* ``forward(x [B, T, F], mask [B, T] bool | None) -> z [B, T, D]``: the whole sequence; ``z_t``
-  depends on ``x_1 .. x_t`` only.
-* ``initial_state(batch_size) -> state``; ``step(x_t [B, F], state) -> (z_t [B, D], state)``:
-  the same map one step at a time, for acting. ``step`` fed ``x_1 .. x_T`` returns the ``z_t`` of
-  ``forward`` (tested to 1e-5).
-* ``out_dim``: ``D``.
-
-Padding is always on the right (episodes start at ``t = 1``), so with a causal model the padded
-steps never influence the valid ones: ``mask`` is accepted for the contract and outputs at
-``mask = False`` positions are set to zero.
+A :class:`~memrl_core.models.protocol.SeqEncoder` (shapes, ``step`` and ``mask`` there). The
+state is ``(h, c)``, each ``[num_layers, B, hidden_size]``; ``step`` is one step of the same
+``nn.LSTM``. Being causal, it needs ``mask`` only to zero the outputs of the padded steps.
 
 Mixed precision: under a bfloat16 ``torch.autocast`` (the agents' ``bf16`` option) ``forward``
 casts the weights and the input to bfloat16 itself and runs the LSTM with autocast off. On CPU,
