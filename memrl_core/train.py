@@ -4,8 +4,8 @@
 
 * ``config.json``: ``{"config": the TrainConfig, "agent_config", "model_config", "seed",
   "versions": python/torch/numpy/gymnasium/memrl_core, "device", "hardware"}``;
-* ``log.csv``: one row per evaluation, columns :data:`LOG_COLUMNS` then the agent's losses
-  (means since the previous row; ``nan`` in the row before any update);
+* ``log.csv``: one row per evaluation, columns :data:`LOG_COLUMNS` then the agent's
+  ``metrics`` (means since the previous row; ``nan`` in the row before any update);
 * ``checkpoint.pt``: everything the run needs to go on, and its config, written after every
   evaluation;
 * ``done``: an empty marker, last;
@@ -61,12 +61,6 @@ from memrl_core.replay import EpisodicReplay
 
 LOG_COLUMNS = ("env_steps", "episodes", "updates", "eval_return", "eval_success",
                "train_return", "wall_s")
-METRICS = {
-    "ddqn": ("critic_loss", "q_mean", "grad_norm"),
-    "sac_discrete": ("critic_loss", "actor_loss", "entropy", "grad_norm"),
-    "td3": ("critic_loss", "actor_loss", "grad_norm"),
-    "td3_context": ("critic_loss", "actor_loss", "grad_norm"),
-}
 _MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ModelConfig))
 LOCK_FILE = ".lock"
 CHECKPOINT_KEYS = ("agent", "replay", "rng", "torch_rng", "cuda_rng", "counters", "rows", "sums",
@@ -564,7 +558,7 @@ class _Run:
             config.buffer_size, obs_space.shape, obs_space.dtype,
             () if discrete else act_space.shape, np.int64 if discrete else np.float32)
         self.rng = np.random.default_rng(_seed(config.seed, 1))
-        self.metrics = METRICS[config.algo]
+        self.metrics = self.agent.metrics
         self.episodes = self.env_steps = self.updates = self.rounds = 0
         self.credit = 0.0  # updates owed to the steps collected
         self.wall = 0.0

@@ -11,6 +11,7 @@ import tiny_tasks  # noqa: F401  (registers tiny/RecallBit-v0, tiny/RecallValue-
 import torch
 
 from memrl_core.agents import (
+    ALGOS,
     DDQN,
     TD3,
     DDQNConfig,
@@ -93,8 +94,7 @@ def test_ddqn_update_soft_target_and_nan_guard():
     agent = DDQN(OBS, gym.spaces.Discrete(4), ModelConfig(encoder="gpt"), DDQNConfig(),
                  horizon=10)
     target_before = [p.clone() for p in agent.target.parameters()]
-    out = agent.update(random_batch())
-    assert set(out) == {"critic_loss", "q_mean", "grad_norm"}
+    agent.update(random_batch())
     online = list(agent.history.parameters()) + list(agent.q.parameters())
     for tb, ta, p in zip(target_before, agent.target.parameters(), online, strict=True):
         assert torch.allclose(ta, 0.995 * tb + 0.005 * p, atol=1e-6)
@@ -104,6 +104,22 @@ def test_ddqn_update_soft_target_and_nan_guard():
     with pytest.raises(NonFiniteError, match="non-finite"):
         agent.update(bad)
     assert all(torch.equal(a, b) for a, b in zip(params, agent.parameters(), strict=True))
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_updates_return_the_metrics_the_agent_declares(algo):
+    """The trainer logs the columns an agent class declares: the keys of its updates (TD3 leaves
+    out its actor loss on the updates between two delayed policy updates)."""
+    agent_cls, cfg_cls = ALGOS[algo]
+    torch.manual_seed(0)
+    if issubclass(agent_cls, TD3):
+        act_space, actions = gym.spaces.Box(-2.0, 2.0, (1,), np.float32), torch.rand(4, 5, 1)
+    else:
+        act_space, actions = gym.spaces.Discrete(4), None
+    agent = agent_cls(OBS, act_space, ModelConfig(hidden_size=16), cfg_cls(hidden=(16,)),
+                      horizon=10)
+    first, second = (set(agent.update(random_batch(actions=actions))) for _ in range(2))
+    assert first == set(agent_cls.metrics) and second <= first
 
 
 def test_sac_discrete_with_pixel_embedder_on_random_images():

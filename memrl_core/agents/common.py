@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import torch
 from torch import nn
@@ -99,11 +100,14 @@ class SequenceAgent(nn.Module):
     """Base of the agents: a history encoder ``f_phi`` shared by all heads, acting step by step.
 
     Subclasses define ``history`` (a :class:`~memrl_core.models.HistoryEncoder`), ``optimiser``,
-    ``_act_from_latent(z_t, greedy) -> actions`` and ``update(batch) -> dict of metrics``.
+    ``_act_from_latent(z_t, greedy) -> actions``, ``update(batch) -> dict of metrics`` and
+    ``metrics``, the names of those metrics (the columns they get in the trainer's log).
     ``act(obs_t, prev_act_t, state, greedy)`` runs the encoder's incremental form in ``eval()``
     mode (no dropout) without gradients.
     """
 
+    metrics: ClassVar[tuple[str, ...]]
+    """The keys of ``update``'s dict; an update may leave some out (TD3's delayed actor loss)."""
     device: torch.device
     optimiser: torch.optim.Optimizer
 

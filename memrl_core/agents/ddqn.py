@@ -68,6 +68,8 @@ def epsilon_schedule(fraction: float, start: float, end: float, decay_fraction: 
 class DDQN(SequenceAgent):
     """Double DQN on a shared history encoder (module docstring)."""
 
+    metrics = ("critic_loss", "q_mean", "grad_norm")
+
     def __init__(
         self,
         observation_space: gym.Space,

@@ -55,6 +55,8 @@ class SACDiscreteConfig(RLConfig):
 class SACDiscrete(SequenceAgent):
     """SAC-Discrete on a shared history encoder (module docstring)."""
 
+    metrics = ("critic_loss", "actor_loss", "entropy", "grad_norm")
+
     def __init__(
         self,
         observation_space: gym.Space,

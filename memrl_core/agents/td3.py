@@ -66,6 +66,8 @@ class TD3Config(RLConfig):
 class TD3(SequenceAgent):
     """TD3 on a shared history encoder with ``L_sha-ours`` (module docstring)."""
 
+    metrics = ("critic_loss", "actor_loss", "grad_norm")  # actor_loss every policy_delay updates
+
     def __init__(
         self,
         observation_space: gym.Space,
