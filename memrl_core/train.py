@@ -266,7 +266,7 @@ class TrainConfig:
         if self.embedder not in EMBEDDERS:
             raise ValueError(f"embedder must be one of {EMBEDDERS}, got {self.embedder!r}")
         self.model_config().validate()
-        agent_cfg = self.agent_config()
+        self.agent_config()  # checks the agent's hyperparameters
         if self.num_episodes == 0 and self.env_steps == 0:
             raise ValueError("set a budget: num_episodes > 0 or env_steps > 0")
         if self.device not in ("auto", "cpu", "cuda"):
@@ -292,11 +292,27 @@ class TrainConfig:
             if self.buffer_size < horizon + 1:
                 raise ValueError(f"buffer_size must hold one whole episode: at least horizon "
                                  f"+ 1 = {horizon + 1} steps, got buffer_size={self.buffer_size}")
-            ALGOS[self.algo][0](env.observation_space, env.action_space, self.model_config(),
-                                agent_cfg, horizon)  # checks the spaces suit the algorithm
+            # an agent built once, on the CPU, checks that the spaces suit the algorithm
+            make_agent(self, env.observation_space, env.action_space, horizon, "cpu")
         finally:
             env.close()
         return int(horizon)
+
+
+def make_agent(
+    config: TrainConfig, observation_space: gym.Space, action_space: gym.Space, horizon: int,
+    device: torch.device | str,
+) -> SequenceAgent:
+    """The freshly initialised agent of ``config`` (its ``algo``, model and agent
+    hyperparameters) for these spaces and episodes of at most ``horizon`` steps.
+
+    Its weights are drawn from torch's global random state: :func:`train` calls
+    ``torch.manual_seed(config.seed)`` just before, so that a seed gives the same agent. Raises
+    ``ValueError`` if the spaces do not suit the algorithm.
+    """
+    agent_cls = ALGOS[config.algo][0]
+    return agent_cls(observation_space, action_space, config.model_config(),
+                     config.agent_config(), horizon, device)
 
 
 @dataclass
@@ -550,9 +566,7 @@ class _Run:
         obs_space = self.envs.single_observation_space
         act_space = self.envs.single_action_space
         torch.manual_seed(config.seed)
-        agent_cls = ALGOS[config.algo][0]
-        self.agent: SequenceAgent = agent_cls(obs_space, act_space, config.model_config(),
-                                              config.agent_config(), horizon, device)
+        self.agent = make_agent(config, obs_space, act_space, horizon, device)
         discrete = isinstance(act_space, gym.spaces.Discrete)
         self.replay = EpisodicReplay(
             config.buffer_size, obs_space.shape, obs_space.dtype,

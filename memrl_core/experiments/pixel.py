@@ -45,7 +45,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from memrl_core.agents.sac_discrete import SACDiscrete, SACDiscreteConfig
+from memrl_core.agents.common import SequenceAgent
+from memrl_core.agents.sac_discrete import SACDiscreteConfig
 from memrl_core.envs.key_to_door import KeyToDoor
 from memrl_core.envs.scripted import (
     evaluate,
@@ -59,7 +60,7 @@ from memrl_core.experiments.results import (
     ExperimentResults,
 )
 from memrl_core.experiments.specs import Arm, ExperimentSpec, RunSpec
-from memrl_core.train import TrainConfig
+from memrl_core.train import TrainConfig, make_agent, resolve_device
 
 VISUAL_MATCH = "memrl/PassiveVisualMatch-CHW-v0"
 KEY_TO_DOOR = "memrl/KeyToDoor-CHW-v0"
@@ -129,15 +130,15 @@ class PixelRunSpec(RunSpec):
         return {"phase1_len": b.phase1_len, "phase2_len": self.phase2_len,
                 "phase3_len": b.phase3_len}
 
-    def build_agent(self) -> SACDiscrete:
-        """The run's freshly initialised agent (as :func:`~memrl_core.train.train` builds it,
-        seeded with the run's seed), to inspect its networks."""
+    def build_agent(self) -> SequenceAgent:
+        """The run's freshly initialised SAC-Discrete agent (as :func:`~memrl_core.train.train`
+        builds it, seeded with the run's seed), to inspect its networks."""
         cfg = self.config()
         horizon = cfg.validate()
         env = gym.make(cfg.env, **cfg.env_kwargs_full())
         torch.manual_seed(cfg.seed)
-        agent = SACDiscrete(env.observation_space, env.action_space, cfg.model_config(),
-                            cfg.agent_config(), horizon)
+        agent = make_agent(cfg, env.observation_space, env.action_space, horizon,
+                           resolve_device(cfg.device))
         env.close()
         return agent
 
