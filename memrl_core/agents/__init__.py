@@ -2,8 +2,10 @@
 
 Each agent is one file: a config dataclass (paper's defaults, help strings), its networks,
 ``act(obs_t, prev_act_t, state, greedy) -> (actions, state)`` and
-``update(batch: SequenceBatch) -> dict of metrics``. All are built as
-``Agent(observation_space, action_space, model: ModelConfig, cfg, horizon, device)``.
+``update(batch: SequenceBatch) -> dict of metrics``, whose names the class declares
+(``metrics``). All are built as
+``Agent(observation_space, action_space, model: ModelConfig, cfg, horizon, device)``, the one a
+``TrainConfig`` names by :func:`memrl_core.train.make_agent`.
 """
 
 from memrl_core.agents.common import NonFiniteError, RLConfig, SequenceAgent
