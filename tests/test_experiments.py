@@ -43,8 +43,8 @@ from memrl_core.plotting import decoupling_figure, plot_final_vs_T  # noqa: E402
 from memrl_core.widgets import precomputed_switch, train_live  # noqa: E402
 
 torch.set_num_threads(1)
-TMAZE_EXPERIMENTS = ("passive-tmaze", "active-tmaze", "active-scaling", "passive-protocol-paper",
-                     "passive-protocol-ours")
+TMAZE_EXPERIMENTS = ("passive-tmaze", "active-tmaze", "active-scaling",
+                     *(spec.name for spec in specs_module.PROTOCOL_STUDY))
 T_TINY = 4
 TINY = ExperimentSpec(
     name="tiny", title="tiny", env=specs_module.PASSIVE, arms=(Arm("lstm"),),
@@ -156,26 +156,23 @@ def test_spec_grids(budget):
             assert (c.env, c.T, c.encoder, c.layers, c.seed) == (
                 spec.env, r.T, r.arm.encoder, r.arm.layers, r.seed)
             assert c.algo == "ddqn" and "epsilon_end" not in c.agent  # 1/T, paper App. D.1
-            if budget == "full" and spec.name in ("passive-tmaze", "passive-protocol-ours"):
-                # the CPU protocol: one update per episode, batch 32, lr 1e-3
-                assert c.updates_per_episode == 1.0
-                assert (c.agent["batch_size"], c.agent["lr"]) == (32, 1e-3)
+            if budget == "full" and spec in specs_module.PROTOCOL_STUDY:
+                assert c.updates_per_episode > 0 and c.T == 50  # a schedule linear in T
             else:  # the paper's ratio of 0.25 updates per environment step (Sec. 5)
                 assert c.updates_per_step == 0.25 and c.updates_per_episode == 0.0
 
 
-def test_protocol_ablation_differs_in_the_update_schedule_batch_and_lr_alone():
-    paper = {r.run_id.replace("-paper-", "-"): dataclasses.asdict(r.config())
-             for r in get_experiment("passive-protocol-paper").runs("full")}
-    ours = {r.run_id.replace("-ours-", "-"): dataclasses.asdict(r.config())
-            for r in get_experiment("passive-protocol-ours").runs("full")}
-    assert sorted(paper) == sorted(ours) and len(paper) == 2 * 2 * 5  # arms x T x seeds
-    for run_id, c in paper.items():
-        diff = {k for k in c if c[k] != ours[run_id][k]}
-        assert diff == {"updates_per_episode", "agent"}, run_id
-        assert c["agent"] == {"bf16": True}  # the agent's defaults: batch 64, lr 3e-4
-    ids = [r.run_id for name in TMAZE_EXPERIMENTS for r in get_experiment(name).runs("full")]
-    assert "passive-paper-T20-gpt-1l1h-s0" in ids and "passive-ours-T30-lstm-1l-s4" in ids
+def test_protocol_study_settings_differ_in_the_schedule_batch_and_lr_alone():
+    configs = {spec.name: [dataclasses.asdict(r.config()) for r in spec.runs("full")]
+               for spec in specs_module.PROTOCOL_STUDY}
+    first, *others = configs.values()
+    assert len(first) == 3  # GPT (1, 1) at T = 50, seeds 0, 1, 2
+    for other in others:
+        for a, b in zip(first, other, strict=True):
+            assert {k for k in a if a[k] != b[k]} <= {"updates_per_episode", "agent"}
+            assert a["agent"] != b["agent"] or a["updates_per_episode"] != b["updates_per_episode"]
+    ids = [r.run_id for spec in specs_module.PROTOCOL_STUDY for r in spec.runs("full")]
+    assert len(set(ids)) == 9 and "passive-k2-b32-lr0.0005-T50-gpt-1l1h-s2" in ids
 
 
 def test_runs_shared_between_experiments_have_one_config():

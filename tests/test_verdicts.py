@@ -183,14 +183,14 @@ def test_judge_is_untested_while_an_arm_has_no_results():
 
 def test_findings_from_a_results_folder(tmp_path: Path):
     # GPT 1.0 and LSTM 0.5 on both seeds at T = 25: intervals of half-width 0
-    _write_passive(tmp_path, {(GPT_1, 25): 1.0, (LSTM, 25): 0.5})
+    _write_passive(tmp_path, {(GPT_1, 20): 1.0, (LSTM, 20): 0.5})
     rows = findings(tmp_path, Ts=(7,))
     passive = [f for f in rows if f.chapter == "06_passive_tmaze"]
     assert [f.word for f in passive] == [REPRODUCED, UNTESTED, REPRODUCED]
-    assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 25"
-    assert passive[1].reason == "no tested length in the claim's range (ours: T = 25)"
+    assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 20"
+    assert passive[1].reason == "no tested length in the claim's range (ours: T = 20)"
     # 2 arms x 4 lengths x 5 seeds planned, 2 x 2 written
-    assert passive[0].scale == ("T ∈ {25, 50, 100, 200} × 2 arms × 5 seeds, 4000 episodes per "
+    assert passive[0].scale == ("T ∈ {10, 20, 30, 50} × 2 arms × 5 seeds, 300 episodes per "
                                 "run; 4 of 40 runs in results/")
     others = [f for f in rows[:-1] if f.chapter != "06_passive_tmaze"]
     assert others and all(f.word == UNTESTED for f in others)  # no other folder under tmp_path
@@ -201,7 +201,7 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     table = FindingsTable(rows)
     assert table.counts()[REPRODUCED] == 2 + (rows[-1].word == REPRODUCED)
     assert '<a href="06_passive_tmaze.html">' in table._repr_html_()
-    assert "verdict: reproduced (holds at T = 25)" in repr(table)
+    assert "verdict: reproduced (holds at T = 20)" in repr(table)
 
 
 def test_table1_finding_counts_comparisons():
@@ -215,19 +215,3 @@ def test_table1_finding_counts_comparisons():
     assert f.reason == "outside the paper's range on Autoencode"
     assert table1_finding((7,), [by_name["Reacher-pomdp"]]).word == UNTESTED  # no model
 
-
-def test_protocols_agree_when_each_arm_holds_and_fails_at_the_same_lengths():
-    """Hand-made ablation: GPT at 1.0 at T = 20 and 30 under both protocols (holds at both);
-    the LSTM at 1.0 at T = 20 but 0.5 at T = 30 under both (holds at 20, fails at 30): agree.
-    Move the LSTM's failure to T = 20 under one protocol only: the conclusion changed."""
-    from memrl_core.experiments.verdicts import PROTOCOL_CLAIMS, protocols_agree
-
-    sure, half = Estimate(1.0, 0.0, 5), Estimate(0.5, 0.1, 5)
-    lstm_same = {20: sure, 30: half}
-    ests = {c: {c.arms[0]: {20: sure, 30: sure} if c.arms[0] == GPT_1 else lstm_same}
-            for c in PROTOCOL_CLAIMS}
-    assert protocols_agree([verdict(c, e) for c, e in ests.items()])
-    flipped = dict(ests)
-    c = next(c for c in PROTOCOL_CLAIMS if c.arms[0] == LSTM and c.experiment.endswith("ours"))
-    flipped[c] = {LSTM: {20: half, 30: sure}}
-    assert not protocols_agree([verdict(c, e) for c, e in flipped.items()])

@@ -9,25 +9,19 @@ and 5). The grid, the seeds, the episode budget and the evaluation schedule form
 * ``quick``: seconds to a minute, for CI and for the live widgets of the chapters;
 * ``full``: what produced the committed results in ``results/<experiment>/``.
 
-The ``full`` budget of ``passive-tmaze`` is bent from the paper's protocol (8000 episodes,
-``T`` up to 1500, 10 seeds, 0.25 gradient updates per environment step, batch 64, learning rate
-3e-4, on GPUs for days) to fit an afternoon of a 2-core CPU:
+The ``full`` budgets of the sweeps are bent from the paper's (8000 episodes on Passive and 4000
+on Active T-Maze, ``T`` up to 1500 and 500, 10 seeds, on GPUs for days) to about an hour of two
+worker processes on a 2-core CPU: fewer episodes (300), short mazes (``T <= 50`` passive,
+``T <= 20`` active), 5 seeds instead of 10, and bfloat16 autocast in the updates. The update
+ratio stays the paper's 0.25 gradient steps per environment step, the batch its 64 whole
+episodes, the learning rate its 3e-4, the epsilon schedule its
+``linear(1, 1/T, 0.1 * num_episodes)``.
 
-* **one update per episode** instead of 0.25 per step (``T / 4`` per episode). The paper's ratio
-  makes the cost of a sweep grow as ``T^2``; a fixed number per episode makes it linear. What a
-  run needs is mostly *episodes*, not updates: with ``epsilon = 1/T`` an episode tries a random
-  action at the junction with probability ``~1/T``, which is how the agent discovers the goal
-  cells at all;
-* batch 32 and learning rate 1e-3 (fewer, larger steps);
-* half the paper's episodes (4000), ``T <= 200``, 5 seeds instead of 10, bfloat16 autocast in
-  the updates.
-
-``passive-protocol-paper`` and ``passive-protocol-ours`` are the ablation of the first two
-bends: the same 1000 episodes at ``T = 20, 30`` under the paper's update ratio, batch and
-learning rate, and under ours. The Active T-Maze sweeps (``active-tmaze``, ``active-scaling``)
-keep, until they are re-run, the budget of their committed results: the paper's update ratio,
-batch and learning rate, 300 episodes, ``T`` = 10 and 20, 5 seeds, bfloat16. The epsilon
-schedule is the paper's ``linear(1, 1/T, 0.1 * num_episodes)`` everywhere.
+The paper's ratio gives an episode of ``T`` steps ``T / 4`` updates on ``T``-step sequences, so
+the cost of a sweep grows as ``T^2``. The *protocol study* (:data:`PROTOCOL_STUDY`, three specs
+``passive-study-*``) measures cheaper schedules for longer mazes at ``T = 50``: a fixed number
+of updates per episode (cost linear in ``T``) with 4000 episodes, at three settings of updates
+per episode, batch and learning rate, GPT only, 3 seeds.
 
 Each (experiment, arm, ``T``, seed) is a :class:`RunSpec` whose :meth:`RunSpec.config` is a
 :class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
@@ -180,29 +174,35 @@ SEEDS = (0, 1, 2, 3, 4)
 _QUICK = Budget(Ts=(10,), seeds=(0,), num_episodes=100, eval_every=5)
 PAPER_AGENT = (("bf16", True),)
 """The paper's DDQN settings (batch 64, learning rate 3e-4: the agent's defaults), in bf16."""
-OUR_AGENT = (("batch_size", 32), ("bf16", True), ("lr", 1e-3))
-"""The full budgets' settings: batch 32, learning rate 1e-3, bf16."""
-
-
-def _ours(Ts: tuple[int, ...], num_episodes: int) -> Budget:
-    """A full budget of the CPU protocol: one update per episode, 5 seeds, 40 evaluations."""
-    return Budget(Ts=Ts, seeds=SEEDS, num_episodes=num_episodes,
-                  eval_every=num_episodes // 40, eval_episodes=20, num_envs=10,
-                  updates_per_episode=1.0)
-
-
 _ACTIVE_300 = Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5)
-"""The Active T-Maze sweeps' budget until they are re-run under the CPU protocol: the paper's
-update ratio, batch and learning rate, 300 episodes, ``T`` = 10, 20."""
-_PROTOCOL_TS = (20, 30)
+
+
+def _study(updates_per_episode: float, batch_size: int, lr: float) -> ExperimentSpec:
+    """One setting of the protocol study: GPT (1, 1) on Passive T-Maze at ``T = 50``, 4000
+    episodes, ``updates_per_episode`` updates of ``batch_size`` episodes at learning rate ``lr``
+    per episode collected, 3 seeds; run ids carry the setting."""
+    label = f"k{updates_per_episode:g}-b{batch_size}-lr{lr:g}"
+    return ExperimentSpec(
+        name=f"passive-study-{label}",
+        title=(f"Passive T-Maze, {updates_per_episode:g} update(s) per episode, batch "
+               f"{batch_size}, learning rate {lr:g}"),
+        env=PASSIVE, arms=(GPT_1,), quick=_QUICK,
+        full=Budget(Ts=(50,), seeds=(0, 1, 2), num_episodes=4000, eval_every=100,
+                    eval_episodes=20, num_envs=10, updates_per_episode=updates_per_episode),
+        agent=(("batch_size", batch_size), ("bf16", True), ("lr", lr)), label=label,
+        reference=0.5, reference_label="optimal Markovian policy (0.5)")
+
+
+PROTOCOL_STUDY = (_study(1, 32, 1e-3), _study(1, 64, 1e-3), _study(2, 32, 5e-4))
+"""Cheaper update schedules for long mazes, measured at ``T = 50`` (module docstring)."""
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     ExperimentSpec(
         name="passive-tmaze",
         title="Memory: Passive T-Maze (paper's Fig. 2 left and Fig. 3)",
         env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
-        full=_ours((25, 50, 100, 200), 4000), agent=OUR_AGENT,
-        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
+        full=Budget(Ts=(10, 20, 30, 50), seeds=SEEDS, num_episodes=300, eval_every=5),
+        agent=PAPER_AGENT, reference=0.5, reference_label="optimal Markovian policy (0.5)"),
     ExperimentSpec(
         name="active-tmaze",
         title="Credit assignment: Active T-Maze (paper's Fig. 4 left)",
@@ -213,22 +213,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
         title="Layers and heads: GPT (1,1), (2,2), (4,4) on Active T-Maze (paper's Fig. 5)",
         env=ACTIVE, arms=(GPT_1, GPT_2, GPT_4), quick=_QUICK, full=_ACTIVE_300,
         agent=PAPER_AGENT, reference=0.5, reference_label="greedy for immediate reward (0.5)"),
-    ExperimentSpec(
-        name="passive-protocol-paper",
-        title="Ablation: the paper's 0.25 updates per step, batch 64, lr 3e-4 (1000 episodes)",
-        env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
-        full=Budget(Ts=_PROTOCOL_TS, seeds=SEEDS, num_episodes=1000, eval_every=25,
-                    eval_episodes=20, num_envs=10),
-        agent=PAPER_AGENT, label="paper",
-        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
-    ExperimentSpec(
-        name="passive-protocol-ours",
-        title="Ablation: one update per episode, batch 32, lr 1e-3 (1000 episodes)",
-        env=PASSIVE, arms=(LSTM, GPT_1), quick=_QUICK,
-        full=Budget(Ts=_PROTOCOL_TS, seeds=SEEDS, num_episodes=1000, eval_every=25,
-                    eval_episodes=20, num_envs=10, updates_per_episode=1.0),
-        agent=OUR_AGENT, label="ours",
-        reference=0.5, reference_label="optimal Markovian policy (0.5)"),
+    *PROTOCOL_STUDY,
 )}
 
 

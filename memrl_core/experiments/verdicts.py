@@ -409,26 +409,6 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-PROTOCOL_CLAIMS: tuple[Claim, ...] = tuple(
-    Claim(experiment, f"{arm.label} solves Passive T-Maze under {who} protocol",
-          "success ≈ 1 at short T (Fig. 2)", Kind.AT_LEAST, (arm,), level=0.95)
-    for arm in (GPT_1, LSTM)
-    for experiment, who in (("passive-protocol-paper", "the paper's"),
-                            ("passive-protocol-ours", "our")))
-"""The ablation of the full budgets' update protocol: the same claim judged on the runs under
-the paper's update ratio, batch and learning rate, and under ours, arm by arm."""
-
-
-def protocols_agree(verdicts: Sequence[Verdict]) -> bool:
-    """Whether the protocol ablation leaves the conclusion unchanged: for each arm, the claim
-    holds at the same tested lengths and fails at the same ones under the paper's protocol and
-    under ours (so the two verdicts are one word)."""
-    by_arm: dict[Arm, set[tuple[str, tuple[Point, ...], tuple[Point, ...]]]] = {}
-    for v in verdicts:
-        by_arm.setdefault(v.claim.arms[0], set()).add((v.word, v.holds, v.fails))
-    return all(len(outcomes) == 1 for outcomes in by_arm.values())
-
-
 # -- every claim of the paper at a glance -----------------------------------------------------
 
 CHAPTERS: dict[str, str] = {
