@@ -1,22 +1,22 @@
-"""What a headline result costs: the Passive T-Maze sweep under the paper's update protocol
-(0.25 updates per environment step, batch 64) and under the CPU protocol of the full budgets
-(one update per episode, batch 32; `memrl_core.experiments.specs`).
+"""What a headline result costs: Passive T-Maze under the paper's update protocol (0.25 updates
+per environment step, batch 64: the sweep ``passive-tmaze``) and under the cheaper schedules of
+the protocol study (a fixed number of updates per episode: ``passive-study-*``).
 
   --only update         ms per DDQN update, LSTM and GPT (1 layer), mazes T = 50 and 100
                         (51 and 101 inputs a sequence), batch 64 and 32, bf16, 1 thread (what
                         one worker of `reproduce` uses)
-  --only first-success  from the logs of committed results: for each run of passive-tmaze at
-                        T = 50 and 100 the updates, episodes and seconds of training until its
-                        first greedy evaluation with success 1.0; the same for the results at
-                        an older commit (`--before REV`, the 300-episode sweep of the paper's
-                        update ratio), read with `git show`
-  --only five-seeds     trains GPT at T = 100 with the full budget's config, 5 seeds on 2 worker
-                        processes, each stopping at its first evaluation with return 1.0
-                        (success 1.0 on all its greedy episodes); prints the wall time until all
-                        5 have, and each seed's updates and episodes
+  --only first-success  from the logs of committed results: for each run at T = 50 of the
+                        sweep and of the study, the updates, episodes and seconds of training
+                        until its first greedy evaluation with success 1.0
+  --only five-seeds     trains GPT at T = 100 under one study setting (`--setting NAME`), 5
+                        seeds on 2 worker processes, each stopping at its first evaluation with
+                        return 1.0 (success 1.0 on all its greedy episodes), or at the end of its
+                        episodes; prints the wall time until all 5 have stopped, and each
+                        seed's updates and episodes
 
-    .venv/bin/python benchmarks/bench_headline.py                  # everything
     .venv/bin/python benchmarks/bench_headline.py --only update --only first-success
+    .venv/bin/python benchmarks/bench_headline.py --only five-seeds \
+        --setting passive-study-k2-b32-lr0.0005
 
 Numbers, not tests: run it on an idle machine (another process on the second core slows
 the update timings several-fold).
@@ -25,28 +25,24 @@ the update timings several-fold).
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
-import io
 import multiprocessing
-import subprocess
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 import numpy as np
 import torch
 
 from memrl_core.agents import DDQN, DDQNConfig
 from memrl_core.envs import PassiveTMazeVectorEnv
-from memrl_core.experiments import get_experiment
+from memrl_core.experiments import get_experiment, load_results
 from memrl_core.experiments.runner import train_run
+from memrl_core.experiments.specs import PROTOCOL_STUDY
 from memrl_core.models import ModelConfig
 from memrl_core.replay import EpisodicReplay
 from memrl_core.train import play, read_log
 
-ROOT = Path(__file__).resolve().parents[1]
 TS = (50, 100)
 
 
@@ -90,27 +86,17 @@ def print_first_success(label: str, logs: dict[str, list[dict[str, str]]]) -> No
             print(f"{run_id:<28} {hit[0]:8.0f} {hit[1]:9.0f} {hit[2]:8.0f}   {total}")
 
 
-def committed_logs(rev: str | None) -> dict[str, list[dict[str, str]]]:
-    """The passive-tmaze run logs at T in :data:`TS`, in the work tree or at commit ``rev``."""
-    folder = "results/passive-tmaze"
-    if rev is None:
-        paths = sorted((ROOT / folder).glob("passive-T*.csv"))
-        texts = {p.stem: p.read_text() for p in paths}
-    else:
-        names = subprocess.run(["git", "ls-tree", "--name-only", f"{rev}:{folder}"], cwd=ROOT,
-                               capture_output=True, text=True, check=True).stdout.split()
-        texts = {Path(n).stem: subprocess.run(
-            ["git", "show", f"{rev}:{folder}/{n}"], cwd=ROOT, capture_output=True, text=True,
-            check=True).stdout for n in names if n.endswith(".csv")}
-    wanted = tuple(f"passive-T{T}-" for T in TS)
-    return {k: list(csv.DictReader(io.StringIO(t))) for k, t in texts.items()
-            if k.startswith(wanted)}
+def committed_logs(experiment: str, T: int = 50) -> dict[str, list[dict[str, str]]]:
+    """The logs of ``experiment``'s committed runs at ``T``."""
+    return {r.run_id: [dict(zip(r.log, map(str, row), strict=True)) for row in
+                       zip(*r.log.values(), strict=True)]
+            for r in load_results(experiment, "full").runs if r.T == T}
 
 
-def five_seeds(T: int = 100) -> None:
-    spec = get_experiment("passive-tmaze")
-    runs = [r for r in spec.runs("full") if r.T == T and r.arm.encoder == "gpt"]
-    configs = [dataclasses.replace(r.config(), target_return=1.0) for r in runs]
+def five_seeds(setting: str, T: int = 100) -> None:
+    spec = get_experiment(setting)
+    configs = [dataclasses.replace(r.config(), T=T, seed=seed, target_return=1.0)
+               for r in spec.runs("full")[:1] for seed in range(5)]
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         ctx = multiprocessing.get_context("spawn")
@@ -118,7 +104,7 @@ def five_seeds(T: int = 100) -> None:
             list(pool.map(train_run, [dataclasses.asdict(c) for c in configs],
                           [f"{tmp}/s{c.seed}" for c in configs]))
         wall = time.perf_counter() - t0
-        print(f"\nGPT (1 layer, 1 head), Passive T-Maze T = {T}, full budget's config, "
+        print(f"\nGPT (1 layer, 1 head), Passive T-Maze T = {T}, {spec.title}, "
               f"{len(configs)} seeds on 2 processes, each until its first evaluation with "
               f"success 1.0: {wall / 60:.1f} min wall")
         for c in configs:
@@ -132,7 +118,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", action="append",
                         choices=["update", "first-success", "five-seeds"])
-    parser.add_argument("--before", default="96c164a", help="commit of the older results")
+    parser.add_argument("--setting", default=PROTOCOL_STUDY[-1].name,
+                        choices=[spec.name for spec in PROTOCOL_STUDY],
+                        help="the study setting the five seeds train with")
     args = parser.parse_args()
     parts = args.only or ["update", "first-success", "five-seeds"]
     torch.set_num_threads(1)
@@ -145,10 +133,10 @@ def main() -> None:
                 print(f"{encoder:<6} {T:>4} {b64:17.1f} {b32:16.1f}")
         print("updates per episode: paper 0.25 T (12.5 at T = 50, 25 at T = 100), ours 1")
     if "first-success" in parts:
-        print_first_success(f"before: results at {args.before}", committed_logs(args.before))
-        print_first_success("after: committed results", committed_logs(None))
+        for name in ("passive-tmaze", *(spec.name for spec in PROTOCOL_STUDY)):
+            print_first_success(get_experiment(name).title, committed_logs(name))
     if "five-seeds" in parts:
-        five_seeds()
+        five_seeds(args.setting)
 
 
 if __name__ == "__main__":
