@@ -542,7 +542,8 @@ def predict(name: str, answer: str | float | None, **params: int | str) -> bool 
 # -- the setup check of a lab ------------------------------------------------------------------
 
 def _check_python() -> str:
-    return f"Python {platform.python_version()} at {sys.executable}"
+    where = "a virtual environment" if sys.prefix != sys.base_prefix else "no virtual environment"
+    return f"Python {platform.python_version()} ({where})"
 
 
 def _check_torch() -> str:

@@ -12,6 +12,7 @@ import pytest
 from memrl_core import exercises
 from memrl_core.exercises import (
     EXERCISES,
+    RUN_EXERCISES,
     SETUP_CHECKS,
     SHEET_COLUMNS,
     accepted_success,
@@ -245,37 +246,42 @@ def _write_passive(root: Path, success: dict[tuple[str, int], float]) -> None:
     (folder / "runs.json").write_text(json.dumps({"budget": "full", "runs": runs}))
 
 
+# the lengths of the exercises' grids (the specs' full budgets): T1, T2 on both mazes, T3 passive
+T1, T2 = RUN_EXERCISES["passive-winner"].params["T"][:2]
+T3 = next(T for T in RUN_EXERCISES["passive-gpt-success"].params["T"] if T not in (T1, T2))
+
+
 @pytest.fixture
 def committed(tmp_path: Path, monkeypatch) -> Path:
-    # GPT 1.0 and the LSTM 0.5 at T = 25; both 0.5 at T = 50; nothing at T = 100
-    _write_passive(tmp_path, {("gpt", 25): 1.0, ("lstm", 25): 0.5, ("gpt", 50): 0.5,
-                              ("lstm", 50): 0.5})
+    # GPT 1.0 and the LSTM 0.5 at T1; both 0.5 at T2; nothing at T3
+    _write_passive(tmp_path, {("gpt", T1): 1.0, ("lstm", T1): 0.5, ("gpt", T2): 0.5,
+                              ("lstm", T2): 0.5})
     monkeypatch.setattr(exercises, "committed_results",
                         lambda experiment, root=None: committed_results(experiment, tmp_path))
     return tmp_path
 
 
 def test_accepted_answers_come_from_the_committed_results(committed: Path):
-    assert accepted_winner("passive-tmaze", 25).words == {"gpt"}  # [1, 1] above [0.5, 0.5]
-    assert accepted_winner("passive-tmaze", 50).words == {"tie"}  # the same interval
-    assert "no LSTM runs at T = 100" in accepted_winner("passive-tmaze", 100)
-    success = accepted_success("passive-tmaze", 25, "gpt")
+    assert accepted_winner("passive-tmaze", T1).words == {"gpt"}  # [1, 1] above [0.5, 0.5]
+    assert accepted_winner("passive-tmaze", T2).words == {"tie"}  # the same interval
+    assert f"no LSTM runs at T = {T3}" in accepted_winner("passive-tmaze", T3)
+    success = accepted_success("passive-tmaze", T1, "gpt")
     assert success.range == (0.95, 1.0)  # [1 - 0 - 0.05, min(1, 1 + 0 + 0.05)]
     assert 0.96 in success and 0.9 not in success and "gpt" not in success
 
 
 def test_predict_says_whether_the_committed_results_agree(committed: Path, capsys):
-    assert predict("passive-winner", None, T=25) is None
+    assert predict("passive-winner", None, T=T1) is None
     out = " ".join(capsys.readouterr().out.split())
-    assert "not answered yet" in out and "Passive T-Maze, T = 25" in out
-    assert predict("passive-winner", " GPT ", T=25) is True
+    assert "not answered yet" in out and f"Passive T-Maze, T = {T1}" in out
+    assert predict("passive-winner", " GPT ", T=T1) is True
     assert "gpt agrees with the committed results (gpt)" in capsys.readouterr().out
-    assert predict("passive-winner", "lstm", T=25) is False
-    assert predict("passive-winner", "tie", T=50) is True
-    assert predict("passive-gpt-success", "0.97", T=25) is True
-    assert predict("passive-gpt-success", 0.9, T=25) is False
+    assert predict("passive-winner", "lstm", T=T1) is False
+    assert predict("passive-winner", "tie", T=T2) is True
+    assert predict("passive-gpt-success", "0.97", T=T1) is True
+    assert predict("passive-gpt-success", 0.9, T=T1) is False
     capsys.readouterr()
-    assert predict("passive-winner", "gpt", T=100) is None
+    assert predict("passive-gpt-success", 0.5, T=T3) is None
     assert "cannot be checked yet" in capsys.readouterr().out
 
 
@@ -286,16 +292,16 @@ def test_predict_says_whether_the_committed_results_agree(committed: Path, capsy
                                               ("passive-gpt-success", True)])
 def test_predictions_of_the_wrong_kind_are_refused(name, answer):
     with pytest.raises(TypeError, match="answer must be"):
-        predict(name, answer, T=25)
+        predict(name, answer, T=T1)
 
 
 def test_run_exercises_refuse_bad_names_and_parameters():
     with pytest.raises(ValueError, match="name must be one of"):
-        predict("no-such-exercise", None, T=25)
-    with pytest.raises(ValueError, match=r"T must be one of \(25, 50, 100\)"):
-        predict("passive-winner", None, T=10)
+        predict("no-such-exercise", None, T=T1)
+    with pytest.raises(ValueError, match=r"T must be one of \("):
+        predict("passive-winner", None, T=7)
     with pytest.raises(ValueError, match="takes the parameters"):
-        predict("pixel-winner", None, T=25)
+        predict("pixel-winner", None, T=T1)
 
 
 def test_execution_seconds_sums_the_recorded_cell_times(tmp_path: Path):
