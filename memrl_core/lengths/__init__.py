@@ -1,4 +1,5 @@
-"""Memory and credit-assignment lengths of finite POMDPs (Ni et al. 2023, Sec. 2, Defs. 1-3).
+"""Memory and credit-assignment lengths of finite POMDPs (Ni et al. 2023, Sec. 2, Defs.
+1.A-1.D and 2.A-2.B).
 
 * :mod:`~memrl_core.lengths.model`: :class:`TabularPOMDP`, histories and their suffixes.
 * :mod:`~memrl_core.lengths.exact`: the definitions by brute force over histories, with witnesses.

@@ -1,13 +1,13 @@
 """Reward and transition memory lengths estimated from rollouts of a black-box environment
-(Ni et al. 2023, Defs. 1 and 2), for Gymnasium envs with discrete actions and finitely many
+(Ni et al. 2023, Defs. 1.A and 1.B), for Gymnasium envs with discrete actions and finitely many
 observation values.
 
-Def. 1 asks for the smallest ``n`` such that ``E[r_t | h_{1:t}, a_t]`` is a function of
+Def. 1.A asks for the smallest ``n`` such that ``E[r_t | h_{1:t}, a_t]`` is a function of
 ``(t, h_{t-n+1:t}, a_t)``. If it is a function of the length-``m`` suffix but not of the
 length-``(m - 1)`` one, some group of samples sharing ``(t, h_{t-m+2:t}, a_t)`` splits, by the
 one older element ``(o_{t-m+1}, a_{t-m+1})``, into subgroups with different means; for
 ``n >= m`` no such split exists. So the estimate is ``1 + max n`` over groups of suffix
-length ``n`` that split significantly (0 if none); Def. 2 is the same with the law of
+length ``n`` that split significantly (0 if none); Def. 1.B is the same with the law of
 ``o_{t+1}`` (one indicator per observation value).
 
 **Confidence.** Every subgroup mean with at least ``min_count`` samples gets a Hoeffding

@@ -5,15 +5,15 @@ uniform policy) is enumerated into a tree; each node holds ``P(s_t | h_{1:t})``,
 reward ``E[r_t | h_{1:t}, a_t]`` and the next-observation law ``P(o_{t+1} | h_{1:t}, a_t)``.
 The definitions are then applied literally:
 
-* Def. 1 (reward memory ``r^M``), Def. 2 (transition memory ``tr^M``), Def. 4 (policy memory
-  ``l_mem(pi)``) and Def. 5 (value memory ``l_value(pi)``) are "the smallest ``n`` such that the
+* Def. 1.A (reward memory ``r^M``), Def. 1.B (transition memory ``tr^M``), Def. 1.C (policy memory
+  ``l_mem(pi)``) and Def. 1.D (value memory ``l_value(pi)``) are "the smallest ``n`` such that the
   quantity is a function of the length-``n`` suffix ``h_{t-n+1:t}``". Conditioning on a suffix
   does not depend on which earlier history produced it exactly when all histories sharing the
   suffix give the same value, so the length is the smallest ``n`` for which no two histories
   with equal suffixes disagree. The witness of ``length = n`` is such a disagreeing pair for
   ``n - 1``.
-* Def. 3.A, Eq. (1): ``c(h_{1:t}; pi)`` is the smallest ``n`` at which a greedy action's ``n``-step
-  reward sum ``G^pi_n`` beats every non-greedy one; Def. 3.B: ``c(pi)`` is its maximum over
+* Def. 2.A, Eq. (2): ``c(h_{1:t}; pi)`` is the smallest ``n`` at which a greedy action's ``n``-step
+  reward sum ``G^pi_n`` beats every non-greedy one; Def. 2.B: ``c(pi)`` is its maximum over
   histories ``pi`` visits and ``c^M`` the minimum of ``c(pi*)`` over optimal policies.
 
 Where the text leaves a reading open, a keyword chooses it (defaults in brackets):
@@ -193,7 +193,7 @@ def _suffix_memory(
 def reward_memory_length(
     model: TabularPOMDP, *, same_time: bool = True, max_histories: int = MAX_HISTORIES
 ) -> MemoryResult:
-    """Def. 1: the smallest ``n`` with ``E[r_t | h_{1:t}, a_t] = E[r_t | h_{t-n+1:t}, a_t]``."""
+    """Def. 1.A: the smallest ``n`` with ``E[r_t | h_{1:t}, a_t] = E[r_t | h_{t-n+1:t}, a_t]``."""
     tree = history_tree(model, max_histories)
     nodes = np.arange(len(tree.histories))
     return _suffix_memory(tree, nodes, tree.rewards, "expected reward", same_time, True)
@@ -206,7 +206,7 @@ def transition_memory_length(
     include_final_observation: bool = True,
     max_histories: int = MAX_HISTORIES,
 ) -> MemoryResult:
-    """Def. 2: the smallest ``n`` with ``o_{t+1}`` independent of ``h_{1:t}`` given
+    """Def. 1.B: the smallest ``n`` with ``o_{t+1}`` independent of ``h_{1:t}`` given
     ``h_{t-n+1:t}, a_t``; ``include_final_observation`` decides whether ``t = T`` (the
     observation ``o_{T+1}`` after the last action) counts."""
     tree = history_tree(model, max_histories)
@@ -286,7 +286,7 @@ def policy_memory_length(
     same_time: bool = True,
     max_histories: int = MAX_HISTORIES,
 ) -> MemoryResult:
-    """Def. 4: the smallest ``n`` with ``a_t`` independent of ``h_{1:t}`` given
+    """Def. 1.C: the smallest ``n`` with ``a_t`` independent of ``h_{1:t}`` given
     ``h_{t-n+1:t}``, over all feasible histories or only those the policy visits."""
     _check_choice("histories", histories, HISTORY_SETS)
     tree = history_tree(model, max_histories)
@@ -305,7 +305,7 @@ def value_memory_length(
     same_time: bool = True,
     max_histories: int = MAX_HISTORIES,
 ) -> MemoryResult:
-    """Def. 5: the smallest ``n`` with ``Q^pi_n(h_{t-n+1:t}, a_t) = Q^pi(h_{1:t}, a_t)``."""
+    """Def. 1.D: the smallest ``n`` with ``Q^pi_n(h_{t-n+1:t}, a_t) = Q^pi(h_{1:t}, a_t)``."""
     _check_choice("histories", histories, HISTORY_SETS)
     tree = history_tree(model, max_histories)
     pi = _policy_table(tree, policy)
@@ -442,7 +442,7 @@ def _n_step_returns(tree: HistoryTree, pi: np.ndarray) -> list[np.ndarray]:
 
 
 def history_credit_length(g: np.ndarray, greedy: np.ndarray) -> int:
-    """Eq. (1): ``c(h; pi) = min {n : exists a* in A*, G_n(h, a*) > G_n(h, a') for all
+    """Eq. (2): ``c(h; pi) = min {n : exists a* in A*, G_n(h, a*) > G_n(h, a') for all
     a' not in A*}``; ``g`` is ``G_n(h, a)`` for ``n = 0 .. T - t + 1``. ``A* = A`` gives 1."""
     if greedy.all():
         return 1
@@ -473,7 +473,7 @@ def _policy_credit(tree: HistoryTree, pi: np.ndarray) -> tuple[int, CreditWitnes
 def credit_assignment_length(
     model: TabularPOMDP, policy: Policy, *, max_histories: int = MAX_HISTORIES
 ) -> CreditResult:
-    """Def. 3.B: ``c(pi) = max c(h_{1:t}; pi)`` over histories in the support of ``d_pi``."""
+    """Def. 2.B: ``c(pi) = max c(h_{1:t}; pi)`` over histories in the support of ``d_pi``."""
     tree = history_tree(model, max_histories)
     c, witness = _policy_credit(tree, _policy_table(tree, policy))
     return CreditResult(c, witness, c, True, policy=policy)
@@ -484,7 +484,7 @@ def credit_lower_bound(tree: HistoryTree, Q: np.ndarray) -> int:
 
     ``Gmax_n(h, a)`` / ``Gmin_n(h, a)`` are the largest / smallest ``n``-step sums over optimal
     continuations (a DP over the tree). At a history every optimal policy visits (reached by
-    unique greedy actions), Eq. (1) can hold at ``n`` only if some ``Gmax_n(h, a*)`` exceeds
+    unique greedy actions), Eq. (2) can hold at ``n`` only if some ``Gmax_n(h, a*)`` exceeds
     ``max_{a'} Gmin_n(h, a')``; the first such ``n`` bounds ``c(h; pi*)`` from below.
     """
     T, gamma, A = tree.model.horizon, tree.model.gamma, tree.model.num_actions
@@ -527,7 +527,7 @@ def task_credit_assignment_length(
     seed: int = 0,
     max_histories: int = MAX_HISTORIES,
 ) -> CreditResult:
-    """Def. 3.B: ``c^M = min c(pi*)`` over optimal policies.
+    """Def. 2.B: ``c^M = min c(pi*)`` over optimal policies.
 
     Searches the deterministic optimal policies of :func:`optimal_policies` (all of them when
     there are at most ``max_policies``) and returns the smallest ``c(pi*)`` with its policy,

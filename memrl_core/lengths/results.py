@@ -1,8 +1,8 @@
 """The results that the length calculators return, brute force and belief merging alike.
 
-* :class:`MemoryResult`: a memory length (Defs. 1, 2, 4, 5) with its :class:`MemoryWitness`,
+* :class:`MemoryResult`: a memory length (Defs. 1.A-1.D) with its :class:`MemoryWitness`,
   two histories that share a suffix one step too short and disagree;
-* :class:`CreditResult`: a credit-assignment length (Def. 3) with its :class:`CreditWitness`,
+* :class:`CreditResult`: a credit-assignment length (Defs. 2.A-2.B) with its :class:`CreditWitness`,
   the history where it is attained, and for ``c^M`` the bound that holds for every optimal policy;
 * :class:`LengthReport`: every length of one task, as :func:`memrl_core.lengths.analyze`
   returns it.
@@ -48,7 +48,7 @@ class MemoryWitness:
 
 @dataclass(frozen=True)
 class MemoryResult:
-    """A memory length (Defs. 1, 2, 4, 5) and its witness (``None`` when the length is 0)."""
+    """A memory length (Defs. 1.A-1.D) and its witness (``None`` when the length is 0)."""
 
     length: int
     quantity: str
@@ -86,8 +86,9 @@ class CreditWitness:
 
 @dataclass(frozen=True)
 class CreditResult:
-    """``c(pi)`` or ``c^M`` (Def. 3). For ``c^M``, ``length`` is the smallest ``c(pi*)`` found
-    and ``lower_bound`` a bound valid for every optimal policy; ``exact`` says they meet."""
+    """``c(pi)`` or ``c^M`` (Defs. 2.A-2.B). For ``c^M``, ``length`` is the smallest ``c(pi*)``
+    found and ``lower_bound`` a bound valid for every optimal policy; ``exact`` says they
+    meet."""
 
     length: int
     witness: CreditWitness | None

@@ -1,5 +1,5 @@
 """The lengths of :mod:`memrl_core.lengths.exact`, computed by merging histories with equal
-beliefs (Ni et al. 2023, Sec. 2, Defs. 1-5 and 3).
+beliefs (Ni et al. 2023, Sec. 2, Defs. 1.A-1.D and 2.A-2.B).
 
 Every quantity in the definitions depends on ``h_{1:t}`` only through the belief
 ``b_t = P(s_t | h_{1:t})``: ``E[r_t | h, a] = b_t . r̄_t(., a)``, ``P(o_{t+1} | h, a)``, ``Q*(h, a)``
@@ -16,7 +16,7 @@ brute-force definition, because histories with equal beliefs are interchangeable
 
 **Credit assignment.** For a deterministic optimal policy keyed by ``(t, b_t)``, ``G^pi_n`` is
 computed for ``n = 1, 2, ...`` by one sweep over the graph per ``n``; each visited node records
-the first ``n`` where Eq. (1) holds. ``Gmax_n`` / ``Gmin_n`` give the lower bound valid for all
+the first ``n`` where Eq. (2) holds. ``Gmax_n`` / ``Gmin_n`` give the lower bound valid for all
 optimal policies (:func:`memrl_core.lengths.exact.credit_lower_bound`).
 
 Complexity, with ``B = sum_t B_t`` nodes and ``K_t`` node pairs that share a last observation
@@ -321,7 +321,7 @@ def _policy_visits(graph: BeliefGraph, action: list[np.ndarray]) -> list[np.ndar
 
 
 def _credit_of_policy(graph, Q, action) -> tuple[int, CreditWitness]:
-    """``c(pi)`` of the deterministic policy ``action[t - 1][node]`` (Def. 3.B) by computing
+    """``c(pi)`` of the deterministic policy ``action[t - 1][node]`` (Def. 2.B) by computing
     ``G^pi_n`` for ``n = 1, 2, ...`` on the whole graph, one sweep per ``n``."""
     T, gamma = graph.model.horizon, graph.model.gamma
     greedy = [greedy_sets(q) for q in Q]
@@ -420,7 +420,7 @@ def task_credit_assignment_length(
     graph: BeliefGraph | None = None,
     Q: list[np.ndarray] | None = None,
 ) -> CreditResult:
-    """``c^M`` (Def. 3.B) over deterministic optimal policies whose tie-breaks are functions of
+    """``c^M`` (Def. 2.B) over deterministic optimal policies whose tie-breaks are functions of
     ``(t, b_t)`` (all of them when there are at most ``max_policies``, else the lowest-index
     tie-break and random ones drawn with ``seed``), stopping once one attains the lower bound
     valid for all optimal policies."""

@@ -1,7 +1,7 @@
 """The tasks of Table 1 and Appendix B as small finite POMDPs (Ni et al. 2023, Sec. 3.1, App. B).
 
 Table 1 of the paper estimates *by hand* the policy memory length ``l_mem(pi*)``, the memory
-length ``m^M = max(r^M, tr^M)`` (Thm. 1) and the credit-assignment length ``c^M`` (Def. 3.B) of
+length ``m^M = max(r^M, tr^M)`` (Thm. 1) and the credit-assignment length ``c^M`` (Def. 2.B) of
 about thirty tasks; Appendix B does the same for abstract problem classes. This module gives a
 small, configurable :class:`~memrl_core.lengths.model.TabularPOMDP` for every row that has a
 finite model, so the lengths can be *computed* from the definitions instead:
@@ -27,7 +27,7 @@ estimate and say why). :data:`ABSTRACT_PROBLEMS` does the same for Appendix B's 
 Conventions. Time runs ``t = 1 .. T``: the agent sees ``o_t``, takes ``a_t``, gets ``r_t`` and
 ``o_{t+1}``. A model's hidden state carries what the task needs (a step counter where the
 task's phases depend on time); the agent sees only the observation. Rewards that are random
-given ``(s, a, s')`` enter through their expectation, which is all Defs. 1-3 use.
+given ``(s, a, s')`` enter through their expectation, which is all Defs. 1.A-2.B use.
 
 Most models are built by :func:`_tabulate` from three plain functions of a hashable state
 (``step``, ``observe``, ``reward``): it enumerates the states reachable from ``b0`` within
