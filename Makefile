@@ -3,6 +3,7 @@
 #   make test   set up .venv if missing, run every test: unit tests, notebooks (nbval), the book
 #               build from the checked notebooks, and a real-browser check of the built pages
 # Other targets: make lab (JupyterLab), make sync (re-pair and re-execute edited notebooks),
+#               make book-student (the book without the solutions, for students),
 #               make lock (regenerate requirements.lock; then make sync and review the diff).
 
 PYTHON      ?= python3
@@ -13,7 +14,7 @@ NOTEBOOKS   := $(sort $(wildcard notebooks/*.md))
 export PYTHONHASHSEED := 0
 export MEMRL_BUDGET ?= quick
 
-.PHONY: book test lab sync lock unit nbval lint book-checked browser clean
+.PHONY: book book-student test lab sync lock unit nbval lint book-checked browser clean
 
 # Every package comes from the lock: pip first, then torch alone (the locked CPU wheel, so that no
 # other package can pull a CUDA build), then the whole locked set and the package itself.
@@ -40,6 +41,10 @@ _widgets/embed-amd.js:
 book: $(BIN)/.installed _widgets/embed-amd.js
 	$(BIN)/jupyter-book build . -W -n --keep-going
 	@echo "The book is at $(CURDIR)/_build/html/index.html"
+
+# The copy handed to students: the book from the checked notebooks, without the solutions.
+book-student: $(BIN)/.installed _widgets/embed-amd.js _build/checked_config.yml
+	$(BIN)/python scripts/build_student_book.py _build/student
 
 test: lint unit nbval book-checked browser
 

@@ -268,6 +268,13 @@ def _lengths(p: argparse.ArgumentParser) -> Runner:
     return run
 
 
+@command("check", "check what a lab needs: Python, torch, the environments, MuJoCo, widgets")
+def _check(p: argparse.ArgumentParser) -> Runner:
+    from memrl_core.exercises import setup_check
+
+    return lambda args: 0 if all(ok for ok, _ in setup_check().values()) else 1
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:
     parser = argparse.ArgumentParser(
         prog="python -m memrl_core",

@@ -52,3 +52,13 @@ def test_train_command_writes_a_run(tmp_path, capsys):
     assert [r["env_steps"] for r in log] == [0, 40, 80]
     assert "episodes 16" in capsys.readouterr().out
     assert (run_dir / "done").exists()
+
+
+def test_check_command_reports_every_lab_requirement(capsys):
+    """``check`` prints one line per requirement of :data:`SETUP_CHECKS` and exits 0 when all
+    of them work (they do in the locked environment that runs these tests), 1 when one fails."""
+    from memrl_core.exercises import SETUP_CHECKS
+
+    assert main(["check"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == len(SETUP_CHECKS) and all("FAILED" not in line for line in lines)

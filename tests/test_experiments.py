@@ -169,10 +169,12 @@ def test_protocol_study_settings_differ_in_the_schedule_batch_and_lr_alone():
     assert len(first) == 3  # GPT (1, 1) at T = 50, seeds 0, 1, 2
     for other in others:
         for a, b in zip(first, other, strict=True):
-            assert {k for k in a if a[k] != b[k]} <= {"updates_per_episode", "agent"}
+            schedule = {"updates_per_episode", "agent", "num_episodes", "eval_every"}
+            assert {k for k in a if a[k] != b[k]} <= schedule
             assert a["agent"] != b["agent"] or a["updates_per_episode"] != b["updates_per_episode"]
     ids = [r.run_id for spec in specs_module.PROTOCOL_STUDY for r in spec.runs("full")]
-    assert len(set(ids)) == 9 and "passive-k2-b32-lr0.0005-T50-gpt-1l1h-s2" in ids
+    assert len(set(ids)) == 3 * len(specs_module.PROTOCOL_STUDY)
+    assert "passive-k2-b32-lr0.0005-T50-gpt-1l1h-s2" in ids
 
 
 def test_runs_shared_between_experiments_have_one_config():

@@ -20,8 +20,8 @@ episodes, the learning rate its 3e-4, the epsilon schedule its
 The paper's ratio gives an episode of ``T`` steps ``T / 4`` updates on ``T``-step sequences, so
 the cost of a sweep grows as ``T^2``. The *protocol study* (:data:`PROTOCOL_STUDY`, three specs
 ``passive-study-*``) measures cheaper schedules for longer mazes at ``T = 50``: a fixed number
-of updates per episode (cost linear in ``T``) with 4000 episodes, at three settings of updates
-per episode, batch and learning rate, GPT only, 3 seeds.
+of updates per episode (cost linear in ``T``), at four settings of updates per episode, batch,
+learning rate and episodes, GPT only, 3 seeds.
 
 Each (experiment, arm, ``T``, seed) is a :class:`RunSpec` whose :meth:`RunSpec.config` is a
 :class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
@@ -177,23 +177,27 @@ PAPER_AGENT = (("bf16", True),)
 _ACTIVE_300 = Budget(Ts=(10, 20), seeds=SEEDS, num_episodes=300, eval_every=5)
 
 
-def _study(updates_per_episode: float, batch_size: int, lr: float) -> ExperimentSpec:
-    """One setting of the protocol study: GPT (1, 1) on Passive T-Maze at ``T = 50``, 4000
-    episodes, ``updates_per_episode`` updates of ``batch_size`` episodes at learning rate ``lr``
-    per episode collected, 3 seeds; run ids carry the setting."""
+def _study(updates_per_episode: float, batch_size: int, lr: float,
+           num_episodes: int = 4000) -> ExperimentSpec:
+    """One setting of the protocol study: GPT (1, 1) on Passive T-Maze at ``T = 50``,
+    ``num_episodes`` episodes (40 evaluations), ``updates_per_episode`` updates of
+    ``batch_size`` episodes at learning rate ``lr`` per episode collected, 3 seeds; run ids
+    carry the setting."""
     label = f"k{updates_per_episode:g}-b{batch_size}-lr{lr:g}"
     return ExperimentSpec(
         name=f"passive-study-{label}",
         title=(f"Passive T-Maze, {updates_per_episode:g} update(s) per episode, batch "
-               f"{batch_size}, learning rate {lr:g}"),
+               f"{batch_size}, learning rate {lr:g}, {num_episodes} episodes"),
         env=PASSIVE, arms=(GPT_1,), quick=_QUICK,
-        full=Budget(Ts=(50,), seeds=(0, 1, 2), num_episodes=4000, eval_every=100,
-                    eval_episodes=20, num_envs=10, updates_per_episode=updates_per_episode),
+        full=Budget(Ts=(50,), seeds=(0, 1, 2), num_episodes=num_episodes,
+                    eval_every=num_episodes // 40, eval_episodes=20, num_envs=10,
+                    updates_per_episode=updates_per_episode),
         agent=(("batch_size", batch_size), ("bf16", True), ("lr", lr)), label=label,
         reference=0.5, reference_label="optimal Markovian policy (0.5)")
 
 
-PROTOCOL_STUDY = (_study(1, 32, 1e-3), _study(1, 64, 1e-3), _study(2, 32, 5e-4))
+PROTOCOL_STUDY = (_study(1, 32, 1e-3), _study(1, 64, 1e-3), _study(2, 32, 5e-4),
+                  _study(8, 32, 1e-3, num_episodes=2000))
 """Cheaper update schedules for long mazes, measured at ``T = 50`` (module docstring)."""
 
 EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
