@@ -1,8 +1,8 @@
 """Exercises for a course lab, whose answers the notebook checks.
 
-Each exercise asks for one length of a task from the paper (Ni et al. 2023, Defs. 1-4; its
-Table 1 and Appendix B) or one fact of the TD(0) remark of its Sec. 2.2, for a horizon (or
-delay) the student, or the instructor, picks.
+Each exercise asks for one length of a task from the paper (Ni et al. 2023, Defs. 1.A-1.D and
+2.A-2.B; its Table 1 and Appendix B) or one fact of the TD(0) remark of its Sec. 2.2, for a
+horizon (or delay) the student, or the instructor, picks.
 Nothing is stored: :func:`check` computes the right answer with :mod:`memrl_core.lengths` each
 time, so every horizon in the allowed range has its answer.
 
@@ -88,7 +88,7 @@ def _first_right_backup(n: int) -> int:
 
 EXERCISES: dict[str, Exercise] = {
     "passive-reward-memory": Exercise(
-        question="What is the reward memory length r^M (Def. 1) of the Passive T-Maze with "
+        question="What is the reward memory length r^M (Def. 1.A) of the Passive T-Maze with "
                  "horizon T = {T}?",
         ranges={"T": (4, 40)},
         solve=_length(passive_tmaze, "reward_memory"),
@@ -96,7 +96,7 @@ EXERCISES: dict[str, Exercise] = {
              "reaching it paid? The suffix must reach back to that observation.",
     ),
     "active-policy-memory": Exercise(
-        question="What is the policy memory length l_mem(pi*) (Def. 4) of the optimal policy "
+        question="What is the policy memory length l_mem(pi*) (Def. 1.C) of the optimal policy "
                  "with the shortest memory in the Active T-Maze with horizon T = {T}?",
         ranges={"T": (5, 40)},
         solve=_length(active_tmaze, "policy_memory"),
@@ -105,14 +105,14 @@ EXERCISES: dict[str, Exercise] = {
     ),
     "memory-chain-transition-memory": Exercise(
         question="bsuite's Memory Length task with T = {T} (memrl_core.lengths.tasks."
-                 "memory_length): what is its transition memory length tr^M (Def. 2)?",
+                 "memory_length): what is its transition memory length tr^M (Def. 1.B)?",
         ranges={"T": (2, 20)},
         solve=_length(memory_length, "transition_memory"),
         hint="Does the next observation depend on the history, or on the actions, at all? "
              "A length counts the observations the prediction needs.",
     ),
     "active-credit-assignment": Exercise(
-        question="What is the credit-assignment length c^M (Def. 3) of the Active T-Maze with "
+        question="What is the credit-assignment length c^M (Def. 2.B) of the Active T-Maze with "
                  "horizon T = {T}?",
         ranges={"T": (4, 30)},
         solve=_length(active_tmaze, "credit_assignment"),
@@ -121,7 +121,7 @@ EXERCISES: dict[str, Exercise] = {
     ),
     "umbrella-credit-assignment": Exercise(
         question="bsuite's Umbrella Length task with T = {T} (memrl_core.lengths.tasks."
-                 "umbrella_length): what is its credit-assignment length c^M (Def. 3)?",
+                 "umbrella_length): what is its credit-assignment length c^M (Def. 2.B)?",
         ranges={"T": (2, 20)},
         solve=_length(umbrella_length, "credit_assignment"),
         hint="The random rewards on the way have mean zero whatever the agent does. When does "
@@ -138,7 +138,7 @@ EXERCISES: dict[str, Exercise] = {
     "heaven-hell-policy-memory": Exercise(
         question="HeavenHell with a corridor of D = {corridor} cells from the junction to the "
                  "priest, at its shortest horizon T = 2D + 1 (memrl_core.lengths.tasks."
-                 "heaven_hell): what is the policy memory length l_mem(pi*) (Def. 4)?",
+                 "heaven_hell): what is the policy memory length l_mem(pi*) (Def. 1.C)?",
         ranges={"corridor": (1, 12)},
         solve=_length(heaven_hell, "policy_memory"),
         hint="At which step does an optimal agent hear the priest, and at which step does it "
@@ -146,7 +146,7 @@ EXERCISES: dict[str, Exercise] = {
     ),
     "umbrella-policy-memory": Exercise(
         question="bsuite's Umbrella Length task with T = {T}: what is the policy memory length "
-                 "l_mem(pi*) (Def. 4)? (Its credit-assignment length is the exercise of the "
+                 "l_mem(pi*) (Def. 1.C)? (Its credit-assignment length is the exercise of the "
                  "credit-assignment chapter.)",
         ranges={"T": (2, 20)},
         solve=_length(umbrella_length, "policy_memory"),
@@ -157,7 +157,7 @@ EXERCISES: dict[str, Exercise] = {
         question="Delayed execution of n = {n} steps (the paper's Example 7; memrl_core.lengths."
                  "tasks.delayed_execution(n, 2, 2, 5, seed=0), a random instance with 2 "
                  "observations, 2 actions and T = 5): what is its transition memory length "
-                 "tr^M (Def. 2)?",
+                 "tr^M (Def. 1.B)?",
         ranges={"n": (1, 3)},
         solve=_length(lambda n: delayed_execution(n, 2, 2, 5, seed=0), "transition_memory"),
         hint="The next observation depends on o_t and on the action a_{t-n}. How many "

@@ -1,5 +1,5 @@
-"""Brute-force lengths (memrl_core.lengths.exact) against derivations by hand from Defs. 1-5
-and 3 of Ni et al. (2023), and Theorem 1 on random POMDPs."""
+"""Brute-force lengths (memrl_core.lengths.exact) against derivations by hand from Defs.
+1.A-1.D and 2.A-2.B of Ni et al. (2023), and Theorem 1 on random POMDPs."""
 
 import numpy as np
 import pytest
@@ -140,7 +140,7 @@ def test_delayed_reward_of_n_steps(n, T):
 
 
 def test_undelayed_reward_of_the_current_action_needs_no_memory():
-    """n = 1: r_t = a_t is a function of the action that Def. 1 conditions on: r^M = 0, and the
+    """n = 1: r_t = a_t is a function of the action that Def. 1.A conditions on: r^M = 0, and the
     better action is better at once: c^M = 1."""
     report = analyze(_delayed_reward_model(1, 4), method="exact")
     assert report.reward_memory == 0 and report.credit_assignment == 1

@@ -1,5 +1,5 @@
 """The Table 1 catalogue (:mod:`memrl_core.lengths.tasks`): the T-Maze models step exactly as the
-environments do, every model validates, and lengths derived by hand from Defs. 1-3 (written out
+environments do, every model validates, and lengths derived by hand from Defs. 1.A-2.B (written out
 in each test) come out of the calculators."""
 
 import numpy as np
