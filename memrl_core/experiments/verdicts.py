@@ -301,6 +301,22 @@ def occlusion_estimates(results: OcclusionResults,
 
 # -- the table --------------------------------------------------------------------------------
 
+def as_text(header: Sequence[str], rows: Sequence[Sequence[str]], rules: Sequence[str],
+            width: int) -> str:
+    """A table as text that fits ``width`` columns: each row as ``name: cell`` lines, then the
+    rules that decided its verdicts."""
+    lines = []
+    for row in rows:
+        for name, cell in zip(header, row, strict=True):
+            lines += textwrap.wrap(cell, width, initial_indent=f"{name}: ",
+                                   subsequent_indent="    ")
+        lines.append("")
+    lines.append("How the verdicts are decided:")
+    for r in rules:
+        lines += textwrap.wrap(r, width, initial_indent="- ", subsequent_indent="  ")
+    return "\n".join(lines)
+
+
 class ClaimTable:
     """Claims beside our numbers and their verdicts, with the rules used, for a notebook: HTML
     in the book, the same content as text (``repr``) where HTML is not shown (and for nbval,
@@ -334,16 +350,7 @@ class ClaimTable:
                 f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
 
     def __repr__(self) -> str:
-        lines = []
-        for row in self._rows():
-            for name, cell in zip(self.HEADER, row, strict=True):
-                lines += textwrap.wrap(cell, self.width, initial_indent=f"{name}: ",
-                                       subsequent_indent="    ")
-            lines.append("")
-        lines.append("How the verdicts are decided:")
-        for r in self.rules():
-            lines += textwrap.wrap(r, self.width, initial_indent="- ", subsequent_indent="  ")
-        return "\n".join(lines)
+        return as_text(self.HEADER, self._rows(), self.rules(), self.width)
 
 
 def claims_of(experiment: str) -> list[Claim]:
@@ -584,13 +591,5 @@ class FindingsTable:
                 f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
 
     def __repr__(self) -> str:
-        lines = []
-        for f in self.rows:
-            for name, cell in zip(self.HEADER, self._cells(f), strict=True):
-                lines += textwrap.wrap(cell, self.width, initial_indent=f"{name}: ",
-                                       subsequent_indent="    ")
-            lines.append("")
-        lines.append("How the verdicts are decided:")
-        for r in self.rules():
-            lines += textwrap.wrap(r, self.width, initial_indent="- ", subsequent_indent="  ")
-        return "\n".join(lines)
+        return as_text(self.HEADER, [self._cells(f) for f in self.rows], self.rules(),
+                       self.width)
