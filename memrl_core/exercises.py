@@ -450,19 +450,26 @@ _LIVE = ("With a kernel, train both encoders at this T with the live-training wi
          "{chapter} chapter (the quick budget) and compare your runs with the committed curves "
          "drawn behind them.")
 
+
+
+def _tmaze_winner(experiment: str, chapter: str, task: str, then: str = "") -> RunExercise:
+    """Which encoder wins on a T-Maze (described by ``task``, ``then`` closing the question) at
+    a ``T`` both mazes' sweeps ran."""
+    return RunExercise(
+        question=f"Predict, then train. {task} Which encoder ends with the higher final "
+                 f"success rate: {_WINNER}?{then}", params={"T": _COMMON_TS},
+        run=_LIVE.format(chapter=chapter), accept=lambda T: accepted_winner(experiment, T),
+        answer=_WINNER)
+
+
 RUN_EXERCISES: dict[str, RunExercise] = {
-    "passive-winner": RunExercise(
-        question="Predict, then train. Passive T-Maze, T = {T}: its memory length is T, its "
-                 "credit-assignment length 1. Which encoder ends with the higher final success "
-                 f"rate: {_WINNER}?",
-        params={"T": _COMMON_TS}, run=_LIVE.format(chapter="Passive T-Maze"),
-        accept=lambda T: accepted_winner("passive-tmaze", T), answer=_WINNER),
-    "active-winner": RunExercise(
-        question="Predict, then train. Active T-Maze, the same T = {T}: now both its memory and "
-                 "its credit-assignment length are T. Which encoder ends with the higher final "
-                 f"success rate: {_WINNER}? Compare with your prediction for the Passive T-Maze.",
-        params={"T": _COMMON_TS}, run=_LIVE.format(chapter="Active T-Maze"),
-        accept=lambda T: accepted_winner("active-tmaze", T), answer=_WINNER),
+    "passive-winner": _tmaze_winner(
+        "passive-tmaze", "Passive T-Maze", "Passive T-Maze, T = {T}: its memory length is T, "
+        "its credit-assignment length 1."),
+    "active-winner": _tmaze_winner(
+        "active-tmaze", "Active T-Maze", "Active T-Maze, the same T = {T}: now both its memory "
+        "and its credit-assignment length are T.",
+        " Compare with your prediction for the Passive T-Maze."),
     "pixel-winner": RunExercise(
         question="Predict, then look. {task} with a phase 2 of {length} steps (Visual Match "
                  "tests memory, Key-to-Door credit assignment). Which encoder ends with the "

@@ -19,7 +19,6 @@ seeds and its 95% confidence interval (:func:`memrl_core.stats.mean_ci95`).
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +27,7 @@ import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
 from memrl_core.stats import mean_ci95
-from memrl_core.train import TrainConfig, atomic_write, same_config
+from memrl_core.train import TrainConfig, atomic_write, read_json, same_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
@@ -160,7 +159,7 @@ def read_runs_meta(experiment: str, budget: str,
     if not meta_path.exists():
         raise FileNotFoundError(f"no results at {folder}: run `python -m memrl_core reproduce "
                                 f"{experiment} --budget {budget}` first")
-    return folder, json.loads(meta_path.read_text())
+    return folder, read_json(meta_path)
 
 
 def load_results(experiment: str, budget: str = "full",

@@ -317,6 +317,12 @@ def as_text(header: Sequence[str], rows: Sequence[Sequence[str]], rules: Sequenc
     return "\n".join(lines)
 
 
+def rules_html(rules: Sequence[str]) -> str:
+    """The rules that decided a table's verdicts, as the HTML list under it."""
+    items = "".join(f"<li>{html.escape(r)}</li>" for r in rules)
+    return f"<p><b>How the verdicts are decided</b></p><ul>{items}</ul>"
+
+
 class ClaimTable:
     """Claims beside our numbers and their verdicts, with the rules used, for a notebook: HTML
     in the book, the same content as text (``repr``) where HTML is not shown (and for nbval,
@@ -345,9 +351,8 @@ class ClaimTable:
             + f"<td><b>{html.escape(v.word)}</b>"
             + (f" ({html.escape(v.reason)})" if v.word != UNTESTED else "") + "</td></tr>"
             for row, v in zip(self._rows(), self.verdicts, strict=True))
-        rules = "".join(f"<li>{html.escape(r)}</li>" for r in self.rules())
         return (f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
-                f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
+                + rules_html(self.rules()))
 
     def __repr__(self) -> str:
         return as_text(self.HEADER, self._rows(), self.rules(), self.width)
@@ -585,10 +590,8 @@ class FindingsTable:
             cells.append(html.escape(f.scale))
             cells.append(f'<a href="{f.chapter}.html">{html.escape(f.chapter)}</a>')
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
-        rules = "".join(f"<li>{html.escape(r)}</li>" for r in self.rules())
         return (f'<div style="overflow-x: auto"><table><thead><tr>{th}</tr></thead>'
-                f"<tbody>{''.join(body)}</tbody></table></div>"
-                f"<p><b>How the verdicts are decided</b></p><ul>{rules}</ul>")
+                f"<tbody>{''.join(body)}</tbody></table></div>" + rules_html(self.rules()))
 
     def __repr__(self) -> str:
         return as_text(self.HEADER, [self._cells(f) for f in self.rows], self.rules(),
