@@ -1,22 +1,23 @@
 """What a headline result costs: Passive T-Maze under the paper's update protocol (0.25 updates
-per environment step, batch 64: the sweep ``passive-tmaze``) and under the cheaper schedules of
-the protocol study (a fixed number of updates per episode: ``passive-study-*``).
+per environment step, batch 64: the sweep ``passive-tmaze``), under the cheaper schedules of
+the protocol study (a fixed number of updates per episode: ``passive-study-*``) and under the
+one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-norm GPT).
 
-  --only update         ms per DDQN update, LSTM and GPT (1 layer), mazes T = 50 and 100
-                        (51 and 101 inputs a sequence), batch 64 and 32, bf16, 1 thread (what
-                        one worker of `reproduce` uses)
+  --only update         ms per DDQN update, LSTM, GPT (1 layer) and QK-norm GPT, mazes
+                        T = 50, 100 and 200 (51, 101 and 201 inputs a sequence), batch 64
+                        and 32, bf16, 1 thread (what one worker of `reproduce` uses)
   --only first-success  from the logs of committed results: for each run at T = 50 of the
-                        sweep and of the study, the updates, episodes and seconds of training
-                        until its first greedy evaluation with success 1.0
-  --only five-seeds     trains GPT at T = 100 under one study setting (`--setting NAME`), 5
+                        sweeps and of the study (every T of ``passive-long``), the updates,
+                        episodes and seconds of training until its first greedy evaluation
+                        with success 1.0
+  --only five-seeds     trains the GPT arm of one setting (`--setting NAME`) at T = 100, 5
                         seeds on 2 worker processes, each stopping at its first evaluation with
                         return 1.0 (success 1.0 on all its greedy episodes), or at the end of its
                         episodes; prints the wall time until all 5 have stopped, and each
                         seed's updates and episodes
 
     .venv/bin/python benchmarks/bench_headline.py --only update --only first-success
-    .venv/bin/python benchmarks/bench_headline.py --only five-seeds \
-        --setting passive-study-k2-b32-lr0.0005
+    .venv/bin/python benchmarks/bench_headline.py --only five-seeds --setting passive-long
 
 Numbers, not tests: run it on an idle machine (another process on the second core slows
 the update timings several-fold).
@@ -43,15 +44,19 @@ from memrl_core.models import ModelConfig
 from memrl_core.replay import EpisodicReplay
 from memrl_core.train import play, read_log
 
-TS = (50, 100)
+TS = (50, 100, 200)
+MODELS = {"lstm": ModelConfig(encoder="lstm"), "gpt": ModelConfig(encoder="gpt"),
+          "gpt-qk3": ModelConfig(encoder="gpt", qk_norm=3.0)}
+SETTINGS = ("passive-long", *(spec.name for spec in PROTOCOL_STUDY))
 
 
-def ms_per_update(T: int, encoder: str, batch: int, n: int = 20, repeats: int = 3) -> float:
+def ms_per_update(T: int, model: ModelConfig, batch: int, n: int = 20,
+                  repeats: int = 3) -> float:
     """Best of ``repeats`` means of ``n`` updates on batches of ``batch`` random episodes."""
     torch.manual_seed(0)
     envs = PassiveTMazeVectorEnv(batch, T)
     agent = DDQN(envs.single_observation_space, envs.single_action_space,
-                 ModelConfig(encoder=encoder), DDQNConfig(bf16=True, batch_size=batch), T)
+                 model, DDQNConfig(bf16=True, batch_size=batch), T)
     replay = EpisodicReplay(1_000_000, (2,))
     for e in play(agent, envs, 0, greedy=False):
         replay.add_episode(e["obs"], e["actions"], e["rewards"], e["terminated"])
@@ -76,27 +81,29 @@ def first_success(rows: list[dict[str, str]]) -> tuple[float, float, float] | No
 
 def print_first_success(label: str, logs: dict[str, list[dict[str, str]]]) -> None:
     print(f"\nfirst greedy evaluation with success 1.0 ({label})")
-    print(f"{'run':<28} {'updates':>8} {'episodes':>9} {'train s':>8}   of updates, episodes")
+    w = max(map(len, logs), default=3)
+    print(f"{'run':<{w}} {'updates':>8} {'episodes':>9} {'train s':>8}   of updates, episodes")
     for run_id, rows in sorted(logs.items()):
         hit, last = first_success(rows), rows[-1]
         total = f"{float(last['updates']):.0f}, {float(last['episodes']):.0f}"
         if hit is None:
-            print(f"{run_id:<28} {'never':>8} {'':>9} {'':>8}   {total}")
+            print(f"{run_id:<{w}} {'never':>8} {'':>9} {'':>8}   {total}")
         else:
-            print(f"{run_id:<28} {hit[0]:8.0f} {hit[1]:9.0f} {hit[2]:8.0f}   {total}")
+            print(f"{run_id:<{w}} {hit[0]:8.0f} {hit[1]:9.0f} {hit[2]:8.0f}   {total}")
 
 
-def committed_logs(experiment: str, T: int = 50) -> dict[str, list[dict[str, str]]]:
-    """The logs of ``experiment``'s committed runs at ``T``."""
+def committed_logs(experiment: str, T: int | None = 50) -> dict[str, list[dict[str, str]]]:
+    """The logs of ``experiment``'s committed runs at ``T`` (every ``T`` if None)."""
     return {r.run_id: [dict(zip(r.log, map(str, row), strict=True)) for row in
                        zip(*r.log.values(), strict=True)]
-            for r in load_results(experiment, "full").runs if r.T == T}
+            for r in load_results(experiment, "full").runs if T is None or r.T == T}
 
 
 def five_seeds(setting: str, T: int = 100) -> None:
     spec = get_experiment(setting)
-    configs = [dataclasses.replace(r.config(), T=T, seed=seed, target_return=1.0)
-               for r in spec.runs("full")[:1] for seed in range(5)]
+    gpt = next(r for r in spec.runs("full") if r.arm.encoder == "gpt")
+    configs = [dataclasses.replace(gpt.config(), T=T, seed=seed, target_return=1.0)
+               for seed in range(5)]
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         ctx = multiprocessing.get_context("spawn")
@@ -104,7 +111,7 @@ def five_seeds(setting: str, T: int = 100) -> None:
             list(pool.map(train_run, [dataclasses.asdict(c) for c in configs],
                           [f"{tmp}/s{c.seed}" for c in configs]))
         wall = time.perf_counter() - t0
-        print(f"\nGPT (1 layer, 1 head), Passive T-Maze T = {T}, {spec.title}, "
+        print(f"\n{gpt.arm.label}, Passive T-Maze T = {T}, {spec.title}, "
               f"{len(configs)} seeds on 2 processes, each until its first evaluation with "
               f"success 1.0: {wall / 60:.1f} min wall")
         for c in configs:
@@ -118,23 +125,26 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", action="append",
                         choices=["update", "first-success", "five-seeds"])
-    parser.add_argument("--setting", default=PROTOCOL_STUDY[-1].name,
-                        choices=[spec.name for spec in PROTOCOL_STUDY],
-                        help="the study setting the five seeds train with")
+    parser.add_argument("--setting", default=SETTINGS[0], choices=SETTINGS,
+                        help="the sweep or study setting whose GPT arm the five seeds train")
     args = parser.parse_args()
     parts = args.only or ["update", "first-success", "five-seeds"]
     torch.set_num_threads(1)
     if "update" in parts:
         print("ms per update, bf16, 1 thread (best of 3 means of 20)")
-        print(f"{'':<6} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
-        for encoder in ("lstm", "gpt"):
+        print(f"{'':<8} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
+        for name, model in MODELS.items():
             for T in TS:
-                b64, b32 = (ms_per_update(T, encoder, b) for b in (64, 32))
-                print(f"{encoder:<6} {T:>4} {b64:17.1f} {b32:16.1f}")
-        print("updates per episode: paper 0.25 T (12.5 at T = 50, 25 at T = 100), ours 1")
+                b64, b32 = (ms_per_update(T, model, b) for b in (64, 32))
+                print(f"{name:<8} {T:>4} {b64:17.1f} {b32:16.1f}")
+        ours = get_experiment("passive-long").runs("full")[0].config().updates_per_episode
+        print(f"updates per episode: paper 0.25 T ({', '.join(f'{T / 4:g}' for T in TS)} at "
+              f"T = {', '.join(map(str, TS))}), passive-long {ours:g}")
     if "first-success" in parts:
         for name in ("passive-tmaze", *(spec.name for spec in PROTOCOL_STUDY)):
             print_first_success(get_experiment(name).title, committed_logs(name))
+        print_first_success(get_experiment("passive-long").title,
+                            committed_logs("passive-long", None))
     if "five-seeds" in parts:
         five_seeds(args.setting)
 
