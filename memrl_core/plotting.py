@@ -86,6 +86,39 @@ def figure_png(fig: Figure, dpi: int = FIGURE_DPI) -> bytes:
     return buf.getvalue()
 
 
+def frames_figure(frames: Sequence[np.ndarray], titles: Sequence[str], ncols: int = 1,
+                  canvas: tuple[int, int] | None = None, fontsize: float = 9) -> Figure:
+    """Rendered frames (``rgb_array`` images) in a grid of ``ncols`` columns at the column's
+    width, each on a white canvas of ``canvas = (height, width)`` pixels (default: the
+    largest frame's), its top left corner at the canvas's, so that every frame keeps one scale.
+    Each row is as tall as the canvas's aspect ratio asks: a long maze fills the width instead
+    of shrinking to fit a fixed height."""
+    import matplotlib.pyplot as plt
+
+    if len(frames) != len(titles) or not frames:
+        raise ValueError(f"frames and titles must be equally many, >= 1; got {len(frames)} "
+                         f"frames and {len(titles)} titles")
+    if ncols < 1:
+        raise ValueError(f"ncols must be an integer >= 1, got {ncols}")
+    height, width = canvas or (max(f.shape[0] for f in frames), max(f.shape[1] for f in frames))
+    if any(f.shape[0] > height or f.shape[1] > width for f in frames):
+        raise ValueError(f"canvas must hold every frame, got {canvas} for frames of shapes "
+                         f"{sorted({f.shape[:2] for f in frames})}")
+    rows = -(-len(frames) // ncols)
+    title_in = 2.2 * fontsize / 72
+    fig, axes = plt.subplots(rows, ncols, squeeze=False, figsize=(
+        FIGURE_WIDTH, rows * (FIGURE_WIDTH / ncols * height / width + title_in)))
+    for i, ax in enumerate(axes.flat):
+        ax.axis("off")
+        if i < len(frames):
+            ax.imshow(frames[i], extent=(0, frames[i].shape[1], frames[i].shape[0], 0))
+            ax.set_xlim(0, width)
+            ax.set_ylim(height, 0)
+            ax.set_title(titles[i], fontsize=fontsize, loc="left")
+    fig.tight_layout(pad=0.2)
+    return fig
+
+
 def steps_axis(ax: Axes) -> None:
     """Label the x axis of ``ax`` as environment steps, with at most 5 ticks written short
     (``50k``, ``1.5M``) so that they fit a panel of half the column."""

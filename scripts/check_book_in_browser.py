@@ -16,9 +16,11 @@ For each page under ``<html>/notebooks/`` and ``<html>/book/``:
 * the page fits its width. At 1280 px, no block of code or printed text (a ``<pre>``: a
   cell's code or output, in a widget too, or a literal block of the prose) is wider than its
   box, no HTML output (a table) is wider
-  than the column, and no figure is wider than the column or drawn more than
+  than the column, and no figure is wider than the column, drawn more than
   ``MAX_IMAGE_SCALE`` times wider than it is shown (scaled down so far, its text is too small
-  to read); a figure hidden in a widget's stack counts as shown at the column's width. At
+  to read) or shown narrower than ``MIN_FIGURE_FRACTION`` of the column (space the figure
+  could use); a figure hidden in a widget's stack counts as shown at its drawn width, up to
+  the column's. At
   375 px (a phone) the page itself must not scroll sideways: a wide block may scroll only
   inside its own box, and that box must lie within the screen.
 
@@ -68,6 +70,9 @@ CONTROLS = {
 # A figure may be shown at most this many times narrower than it is drawn (the browser scales
 # it to the column): beyond it its text is smaller than the page's by more than a tenth.
 MAX_IMAGE_SCALE = 1.1
+# A figure must fill at least this share of the column (a tightly cropped figure drawn at the
+# column's width keeps more than 0.8 of it).
+MIN_FIGURE_FRACTION = 0.8
 WIDE, NARROW = SCREENSHOT_WIDTHS
 SETTLE_MS = 120
 MAX_SLIDER_STEPS = 200
@@ -86,7 +91,7 @@ SHOWN_JS = """view => {
 # What does not fit the page at the window's width, as one line per block. ``wide``: the
 # 1280 px rules (nothing wider than its box or the column); else the 375 px rules (only boxes
 # that scroll may hold something wider, and no box runs past the screen).
-FIT_JS = """([wide, maxScale]) => {
+FIT_JS = """([wide, maxScale, minFraction]) => {
     const problems = [];
     const visible = el => el.getClientRects().length > 0;
     const where = el => {
@@ -167,6 +172,10 @@ FIT_JS = """([wide, maxScale]) => {
                 problems.push(`${where(img)}: ${name} is drawn ${img.naturalWidth} px wide `
                               + `and shown at ${Math.round(shown)} px (scaled down more than `
                               + `${maxScale} times)`);
+            }
+            if (shown < minFraction * column) {
+                problems.push(`${where(img)}: ${name} is shown at ${Math.round(shown)} px `
+                              + `in a ${column} px column (less than ${minFraction} of it)`);
             }
         }
     }
@@ -356,7 +365,8 @@ def fit_problems(page: Page) -> list[str]:
         page.set_viewport_size({"width": width, "height": 900})
         page.wait_for_timeout(300)
         problems += [f"at {width} px, {p}"
-                     for p in page.evaluate(FIT_JS, [width == WIDE, MAX_IMAGE_SCALE])]
+                     for p in page.evaluate(FIT_JS, [width == WIDE, MAX_IMAGE_SCALE,
+                                                          MIN_FIGURE_FRACTION])]
     if folded:
         page.evaluate("() => window.memrlOpened.forEach(d => { d.open = false; })")
     page.set_viewport_size({"width": WIDE, "height": 900})

@@ -62,7 +62,8 @@ def fit():
         def run(html: str, width: int) -> list[str]:
             page.set_viewport_size({"width": width, "height": 600})
             page.set_content(html)
-            return page.evaluate(check.FIT_JS, [width == check.WIDE, check.MAX_IMAGE_SCALE])
+            return page.evaluate(check.FIT_JS, [width == check.WIDE, check.MAX_IMAGE_SCALE,
+                                                check.MIN_FIGURE_FRACTION])
 
         yield run
         browser.close()
@@ -77,13 +78,17 @@ def test_at_1280_px_every_block_wider_than_its_box_is_named(fit):
         _cell(f'<img src="{_png(1000)}">'),  # shown at 688 px, drawn 1.45 times wider
         _cell(f'<img src="{_png(700)}">'),   # 700 / 688 = 1.02: within the allowed 1.1
         _cell(table),                        # 150 characters of a table cell: 1260 px
+        _cell(f'<img src="{_png(372)}">'),   # 372 / 688 = 0.54 of the column
+        _cell(f'<img src="{_png(580)}">'),   # 0.84 of the column: a cropped full-width figure
     )
     problems = fit(html, 1280)
-    assert len(problems) == 3, problems
+    assert len(problems) == 4, problems
     assert problems[0].startswith("cell 1 output: a line is wider than its box")
     assert '"xxxx' in problems[0] and "(100 characters)" in problems[0]
     assert problems[1].startswith("cell 5 output: an HTML output (table) is")
     assert problems[2].startswith("cell 3 output: a figure is drawn 1000 px wide and shown at")
+    assert problems[3] == ("cell 6 output: a figure is shown at 372 px in a 688 px column "
+                           "(less than 0.8 of it)")
 
 
 def test_at_375_px_a_wide_block_may_scroll_only_inside_its_own_box(fit):

@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from PIL import Image  # noqa: E402
@@ -36,6 +37,7 @@ from memrl_core.plotting import (  # noqa: E402
     decoupling_figure,
     experiment_figure,
     figure_png,
+    frames_figure,
 )
 
 COLUMN_PX = 688
@@ -138,3 +140,24 @@ def test_a_precomputed_figure_shows_at_the_columns_width():
     ax.plot([0, 1])
     width = Image.open(io.BytesIO(figure_png(fig))).size[0]
     assert 0.95 * COLUMN_PX <= width <= COLUMN_PX, width
+
+
+@pytest.mark.parametrize("shape, ncols", [((48, 48), 1), ((48, 960), 1), ((48, 112), 3)])
+def test_rendered_frames_fill_the_column_whatever_their_aspect(shape, ncols):
+    """A square cell, a 20:1 corridor and a grid of frames: each figure is drawn between 0.85
+    of the column and the column, cropped tight as an inline figure is."""
+    frames = [np.zeros((*shape, 3), dtype=np.uint8)] * (2 * ncols)
+    fig = frames_figure(frames, [f"frame {i}" for i in range(len(frames))], ncols=ncols)
+    assert 0.85 * COLUMN_PX <= _width_px(fig) <= COLUMN_PX
+
+
+def test_frames_keep_one_scale_on_a_shared_canvas():
+    small, large = np.zeros((10, 20, 3), np.uint8), np.zeros((10, 200, 3), np.uint8)
+    fig = frames_figure([small, large], ["small", "large"])
+    a, b = fig.axes
+    assert a.get_xlim() == b.get_xlim() == (0.0, 200.0)
+    plt.close(fig)
+    with pytest.raises(ValueError, match="canvas must hold every frame"):
+        frames_figure([large], ["large"], canvas=(10, 100))
+    with pytest.raises(ValueError, match="ncols must be an integer >= 1"):
+        frames_figure([small], ["small"], ncols=0)
