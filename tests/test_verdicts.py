@@ -187,10 +187,12 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     rows = findings(tmp_path, Ts=(7,))
     chapter6 = [f for f in rows if f.chapter == "06_passive_tmaze"]
     passive, longer = chapter6[:3], chapter6[3:]  # passive-tmaze's claims, then passive-long's
-    assert [f.word for f in passive] == [REPRODUCED, UNTESTED, REPRODUCED]
+    # the LSTM's fall (T >= 250) and GPT's lead (T >= 500) speak of lengths beyond T = 20
+    assert [f.word for f in passive] == [REPRODUCED, UNTESTED, UNTESTED]
     assert len(longer) == 3 and all(f.word == UNTESTED for f in longer)
     assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 20"
-    assert passive[1].reason == "no tested length in the claim's range (ours: T = 20)"
+    assert passive[1].reason == passive[2].reason == ("no tested length in the claim's "
+                                                      "range (ours: T = 20)")
     # 2 arms x 4 lengths x 5 seeds planned, 2 x 2 written
     assert passive[0].scale == ("T ∈ {10, 20, 30, 50} × 2 arms × 5 seeds, 300 episodes per "
                                 "run; 4 of 40 runs in results/")
@@ -201,7 +203,7 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     assert areas == sorted(areas, key=["memory", "credit assignment", "short-term memory",
                                        "lengths of the benchmarks"].index)
     table = FindingsTable(rows)
-    assert table.counts()[REPRODUCED] == 2 + (rows[-1].word == REPRODUCED)
+    assert table.counts()[REPRODUCED] == 1 + (rows[-1].word == REPRODUCED)
     assert '<a href="06_passive_tmaze.html">' in table._repr_html_()
     assert "verdict: reproduced (holds at T = 20)" in repr(table)
 
