@@ -48,7 +48,7 @@
     note.className = "memrl-kernel-only";
     note.setAttribute("role", "note");
     note.innerHTML = "Needs a running kernel — <code>make lab</code>. In this static page the " +
-      "controls below are off; they show the output stored when the book was built.";
+      "controls below are off: run the notebook to use them.";
     return note;
   }
 

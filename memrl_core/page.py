@@ -43,7 +43,8 @@ def per_seed_text(rows: Iterable[Mapping[str, Any]],
     """Rows of final performance (as :func:`memrl_core.experiments.final_table` makes them:
     ``arm``, ``T``, ``mean``, ``ci95``, ``values``) as text that fits the column: each arm's
     label on a line of its own, then a line per row with ``where(row)`` (``T = ...`` by
-    default), the mean ± its 95% CI half-width (``digits`` decimals) and the per-seed values."""
+    default), the mean ± its 95% CI half-width (``digits`` decimals; none for one seed, which
+    has no interval) and the per-seed values."""
     if digits not in range(1, 5):
         raise ValueError(f"digits must be in 1..4, got {digits!r}")
     lines, arm = [], None
@@ -53,6 +54,8 @@ def per_seed_text(rows: Iterable[Mapping[str, Any]],
             lines.append(f"  {arm.label}")
         at = where(row) if where is not None else f"T = {row['T']:3d}"
         seeds = ", ".join(f"{v:.2f}" for v in row["values"])
-        lines.append(wrap(f"    {at}: {row['mean']:+.{digits}f} ± {row['ci95']:.{digits}f}"
-                          f"  (seeds: {seeds})", indent=" " * 6))
+        several = len(row["values"]) > 1
+        interval = f" ± {row['ci95']:.{digits}f}" if several else ""
+        lines.append(wrap(f"    {at}: {row['mean']:+.{digits}f}{interval}"
+                          f"  (seed{'s' * several}: {seeds})", indent=" " * 6))
     return "\n".join(lines)

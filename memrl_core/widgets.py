@@ -147,7 +147,7 @@ def live_training(spec: ExperimentSpec, results: ExperimentResults) -> widgets.V
     arm_box = widgets.Dropdown(options=[(a.label, a) for a in spec.arms], value=spec.arms[0],
                                description="encoder")
     button = widgets.Button(description=f"Train ({spec.quick.num_episodes} episodes)",
-                            button_style="primary")
+                            button_style="primary", layout=widgets.Layout(width="auto"))
     out = widgets.Output()
 
     def on_click(_: widgets.Button) -> None:

@@ -79,6 +79,8 @@ def test_per_seed_text_puts_each_arm_over_its_rows_and_fits():
     assert all(len(line) <= CHARS_SHOWN - 1 for line in lines)
     where = per_seed_text(rows[:1], where=lambda r: f"phase 2 = {r['T'] // 2}", digits=2)
     assert where.split("\n")[1] == "    phase 2 = 5: +0.88 ± 0.17  (seeds: 1.00, 0.55)"
+    one = {"arm": LSTM, "T": 50, "mean": 1.0, "ci95": 0.0, "values": [1.0]}
+    assert per_seed_text([one], digits=2).split("\n")[1] == "    T =  50: +1.00  (seed: 1.00)"
     with pytest.raises(ValueError, match="digits must be in 1..4"):
         per_seed_text(rows, digits=0)
 

@@ -174,7 +174,8 @@ def _caption(spec: ExperimentSpec, budget_name: str) -> str:
     phases = dict(b.env_kwargs)
     return (f"{b.num_episodes} episodes per run, {len(b.seeds)} seeds, {b.eval_episodes} "
             f"greedy episodes per evaluation; phase lengths ({phases['phase1_len']}, L, "
-            f"{phases['phase3_len']}); mean and 95% CI")
+            f"{phases['phase3_len']}); entropy temperature {dict(spec.agent)['alpha']:g}; "
+            "mean and 95% CI")
 
 
 def summary_figure(results: ExperimentResults,
