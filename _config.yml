@@ -69,6 +69,8 @@ sphinx:
             window.require = ((folder) => ({paths: {"@jupyter-widgets": folder,
             "@jupyter-widgets/html-manager/dist": folder}}))(new URL(
             document.documentElement.dataset.content_root + "_static/widgets", location.href).href);
+    # One box per printed stream of a cell: the kernel sends a long print in several messages.
+    nb_merge_streams: true
     nb_mime_priority_overrides:
       - ["html", "application/vnd.jupyter.widget-view+json", 1]
       - ["html", "application/javascript", 2]
