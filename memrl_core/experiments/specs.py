@@ -379,6 +379,17 @@ PASSIVE_LONG = _tmaze(
     "Memory at longer T: Passive T-Maze, 8 updates per episode (paper's Figs. 2 left and 3)",
     PASSIVE, (LSTM, GPT_1_QK), _k8((20, 30, 50, 100, 200)), agent=_K8_AGENT, label="k8")
 """The memory sweep at the protocol the study chose (module docstring): ``T`` up to 200."""
+PASSIVE_LONG_RATIO = _tmaze(
+    "passive-long-ratio",
+    "The paper's update ratio at the episodes of passive-long: Passive T-Maze, 0.25 updates "
+    "of 64 episodes per step, learning rate 3e-4, 2000 episodes",
+    PASSIVE, (LSTM, GPT_1_QK),
+    Budget(grid=(20, 30), seeds=SEEDS, num_episodes=2000, eval_every=50, eval_episodes=20,
+           num_envs=10),
+    label="ratio")
+"""The ablation of the update schedule of :data:`PASSIVE_LONG`: the same arms, episodes and
+evaluations under the paper's DDQN settings (0.25 updates per environment step of batches of
+64, learning rate 3e-4), at the two smallest ``T`` of its grid."""
 PASSIVE_LONG_CAP = _tmaze(
     "passive-long-cap",
     "The soft cap in place of QK normalisation: Passive T-Maze at the protocol of "
@@ -487,6 +498,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     *PROTOCOL_STUDY,
     PASSIVE_LONG,
     PASSIVE_LONG_CAP,
+    PASSIVE_LONG_RATIO,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     _pixel("visual-match",
