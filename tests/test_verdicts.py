@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from memrl_core.experiments.results import load_results
 from memrl_core.experiments.specs import GPT_1, GPT_2, LSTM, Arm, get_experiment
 from memrl_core.experiments.verdicts import (
     CLAIMS,
@@ -21,6 +22,7 @@ from memrl_core.experiments.verdicts import (
     Estimate,
     FindingsTable,
     Kind,
+    ablation_text,
     claims_of,
     findings,
     judge,
@@ -219,3 +221,21 @@ def test_table1_finding_counts_comparisons():
     assert f.reason == "outside the paper's range on Autoencode"
     assert table1_finding((7,), [by_name["Reacher-pomdp"]]).word == UNTESTED  # no model
 
+
+
+def test_an_ablation_differs_exactly_where_the_intervals_part(tmp_path: Path):
+    # both seeds equal within a folder: every interval has half-width 0, so the intervals
+    # overlap exactly where the two rates are equal
+    _write_passive(tmp_path / "a", {(GPT_1, 20): 1.0, (LSTM, 20): 0.5, (LSTM, 30): 0.5})
+    _write_passive(tmp_path / "b", {(GPT_1, 20): 1.0, (LSTM, 20): 1.0})
+    a, b = (load_results("passive-tmaze", "full", root=tmp_path / k) for k in "ab")
+    lines = ablation_text(a, b).split("\n")
+    assert lines[0] == "final eval_success: passive-tmaze | passive-tmaze"
+    assert "    T =  20: 0.50 ± 0.00 | 1.00 ± 0.00  (differ)" in lines
+    assert "    T =  20: 1.00 ± 0.00 | 1.00 ± 0.00" in lines
+    assert not any("T =  30" in line for line in lines)  # not in b: not shared
+    assert lines[-1] == ("The 95% intervals do not overlap at 1 of 2 shared points: LSTM at "
+                         "T = 20.")
+    same = " ".join(ablation_text(a, a).split("\n")[-2:])
+    assert same == ("The 95% intervals overlap at all 3 shared points: no evidence that the "
+                    "deviation changes the outcome.")

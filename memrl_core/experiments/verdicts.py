@@ -282,6 +282,37 @@ def sweep_estimates(results: ExperimentResults, metric: str) -> dict[Arm, dict[i
     return out
 
 
+def ablation_text(base: ExperimentResults, variant: ExperimentResults,
+                  metric: str = "eval_success", width: int = 76) -> str:
+    """Whether a deviation from a protocol changes the outcome: at every (arm, grid value)
+    that sweeps ``base`` and ``variant`` share with at least :data:`MIN_SEEDS` seeds each, the
+    two final ``metric`` values side by side, and whether their 95% intervals overlap (no
+    evidence of a difference) or not (the deviation changed the outcome there)."""
+    ours, theirs = sweep_estimates(base, metric), sweep_estimates(variant, metric)
+    axis = base.spec.sweep
+    lines, differ, shared = [f"final {metric}: {base.spec.name} | {variant.spec.name}"], [], 0
+    for arm, points in ours.items():
+        pairs = [(p, e, theirs[arm][p]) for p, e in points.items()
+                 if p in theirs.get(arm, {}) and min(e.n, theirs[arm][p].n) >= MIN_SEEDS]
+        if pairs:
+            lines.append(f"  {arm.label}")
+        for p, e, f in pairs:
+            overlap = e.low <= f.high and f.low <= e.high
+            if not overlap:
+                differ.append(f"{arm.label} at {axis} = {p}")
+            lines.append(f"    {axis} = {p:3d}: {_fmt(e, 2)} | {_fmt(f, 2)}"
+                         f"{'' if overlap else '  (differ)'}")
+        shared += len(pairs)
+    if not shared:
+        return (f"{base.spec.name} and {variant.spec.name} share no arm and {axis} with "
+                f"{MIN_SEEDS} seeds each yet")
+    verdict_line = (f"The 95% intervals overlap at all {shared} shared points: no evidence "
+                    "that the deviation changes the outcome." if not differ else
+                    f"The 95% intervals do not overlap at {len(differ)} of {shared} shared "
+                    "points: " + ", ".join(differ) + ".")
+    return "\n".join([*lines, textwrap.fill(verdict_line, width)])
+
+
 def occlusion_estimates(results: ExperimentResults,
                         metric: str) -> dict[Arm, dict[str, Estimate]]:
     """Per arm and task: ``metric`` ``"final"`` (the final return) or ``"auc"`` (the mean
