@@ -1,0 +1,317 @@
+"""Reward and transition memory lengths of a black-box environment, by prediction (Ni et al.
+2023, Defs. 1.A and 1.B): for what counting cannot reach (continuous observations, many
+observation values, long suffixes that no two histories share exactly).
+
+Def. 1.A asks for the smallest ``n`` such that ``E[r_t | h_{1:t}, a_t]`` is a function of
+``(t, h_{t-n+1:t}, a_t)``; Def. 1.B the same for the law of ``o_{t+1}``. Here, for each window
+``k`` of a ladder, one predictor of ``r_t`` and one of ``o_{t+1}`` are fitted from ``t``, the
+last ``k`` observations ``o_{t-k+1} .. o_t`` and the ``k`` actions ``a_{t-k+1} .. a_t`` (the
+suffix ``h_{t-k+1:t}`` and ``a_t``; ``k = 0`` is ``t`` and ``a_t`` alone). Every predictor is
+the same model class (:func:`_mlp`, trained for the same number of steps) on the same training
+episodes, and is scored on the same held-out episodes: squared error for the reward (the
+conditional mean minimises it), cross-entropy of ``o_{t+1}`` when observations are few
+(one-hot), squared error of the standardised ``o_{t+1}`` when they are vectors (which sees only
+the conditional mean of the law: a lower bound on what the law depends on).
+
+The **reference** is the longest window of the ladder: the whole history when it is at least
+the longest episode. The estimate is the smallest ``k`` whose held-out loss **matches** the
+reference's: the lower end of the bootstrap confidence interval (over held-out episodes, paired)
+of ``loss(k) - loss(reference)`` is at most ``tolerance * loss(reference)``, i.e. the data
+cannot tell ``k`` from the reference by more than that.
+
+**It is an estimate, not a bound.** A dependence the model class does not learn in its
+training steps makes the estimate too short; a window that helps only through fitting noise is
+caught by the held-out episodes but not always. The lengths are over the histories the
+behaviour visits, as for counting (:mod:`memrl_core.lengths.rollouts`). ``pool_time=True``
+leaves ``t`` out of the inputs: the time-homogeneous reading of
+:mod:`memrl_core.lengths.estimate`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+from tqdm.auto import tqdm
+
+from memrl_core.checks import (
+    MAX_COUNT,
+    MAX_HORIZON,
+    MAX_SEED,
+    MAX_WIDTH,
+    Range,
+    check_int,
+    check_number,
+)
+from memrl_core.lengths.estimate import OPEN_UNIT
+from memrl_core.lengths.model import check_flag
+from memrl_core.lengths.rollouts import Rollouts, rollouts_of
+from memrl_core.page import wrap
+
+ONE_HOT_VALUES = 64
+"""Observations with at most this many distinct values are one-hot inputs (and ``o_{t+1}`` a
+class); more are standardised vectors."""
+
+ONE_HOT_TIMES = 128
+"""Episodes of at most this many steps give ``t`` as a one-hot input; longer ones ``t / T``."""
+
+DEFAULT_LONGEST = 10
+"""The default ladder is ``k = 0 .. min(longest episode, DEFAULT_LONGEST)``."""
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """Held-out losses of one quantity for every window ``ks[i]``: ``loss[i]`` per step,
+    ``ci[i]`` the bootstrap interval of ``loss[i] - loss[reference]``, ``matches[i]``."""
+
+    quantity: str
+    ks: tuple[int, ...]
+    loss: np.ndarray
+    ci: np.ndarray
+    matches: np.ndarray
+
+    @property
+    def estimate(self) -> int:
+        return int(self.ks[int(np.argmax(self.matches))])
+
+    def text(self) -> str:
+        lines = [f"{self.quantity}: held-out loss per step and its difference to k = "
+                 f"{self.ks[-1]}"]
+        for k, loss, (lo, hi), ok in zip(self.ks, self.loss, self.ci, self.matches,
+                                         strict=True):
+            lines.append(f"  k = {k:2d}: {loss:.4f}   [{lo:+.4f}, {hi:+.4f}]"
+                         f"{'  matches' if ok else ''}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class PredictiveEstimate:
+    """Estimated ``m_reward`` and ``m_transit`` with the ladders behind them."""
+
+    reward: Ladder | None
+    """``None`` where every observed reward is the same (then ``m_reward`` is 0)."""
+    transition: Ladder
+    confidence: float
+    tolerance: float
+    covers_history: bool
+    """Whether the reference window holds the whole history of every step."""
+    episodes: int
+    test_episodes: int
+    samples: int
+    pool_time: bool
+
+    @property
+    def reward_memory(self) -> int:
+        return 0 if self.reward is None else self.reward.estimate
+
+    @property
+    def transition_memory(self) -> int:
+        return self.transition.estimate
+
+    @property
+    def memory(self) -> int:
+        return max(self.reward_memory, self.transition_memory)
+
+    @property
+    def summary(self) -> str:
+        reference = ("the whole history" if self.covers_history
+                     else f"the last {self.transition.ks[-1]} steps")
+        pooled = ", pooled over t" if self.pool_time else ""
+        return (f"estimated m_reward = {self.reward_memory}, m_transit = "
+                f"{self.transition_memory} on the visited histories{pooled}: the shortest "
+                f"windows predicting as well as {reference} within a {self.confidence:.0%} "
+                f"bootstrap interval over {self.test_episodes} held-out episodes "
+                f"({self.episodes} episodes, {self.samples} samples; an estimate, not a bound)")
+
+    def __str__(self) -> str:
+        ladders = [x.text() for x in (self.reward, self.transition) if x is not None]
+        return "\n".join([wrap(self.summary), *ladders])
+
+
+def _mlp(inputs: int, hidden: int, outputs: int) -> nn.Sequential:
+    """The one model class of every window: two hidden ReLU layers."""
+    return nn.Sequential(nn.Linear(inputs, hidden), nn.ReLU(), nn.Linear(hidden, hidden),
+                         nn.ReLU(), nn.Linear(hidden, outputs))
+
+
+def _tables(r: Rollouts) -> tuple[torch.Tensor, bool]:
+    """Input features of every observation id (and a last all-zero row for "before the
+    start"), with a presence flag; and whether they are one-hot."""
+    one_hot = r.num_values <= ONE_HOT_VALUES
+    if one_hot:
+        feats = np.eye(r.num_values)
+    else:
+        seen = r.values[r.obs]
+        scale = seen.std(axis=0)
+        feats = (r.values - seen.mean(axis=0)) / np.where(scale > 0, scale, 1.0)
+    table = np.zeros((r.num_values + 1, feats.shape[1] + 1))
+    table[:-1, :-1], table[:-1, -1] = feats, 1.0
+    return torch.tensor(table, dtype=torch.float32), one_hot
+
+
+def _window_inputs(r: Rollouts, k: int, obs_table: torch.Tensor, pool_time: bool
+                   ) -> torch.Tensor:
+    """Inputs of every step for window ``k``: ``o_{t-j}`` and ``a_{t-j}`` for ``j < k``
+    (zeros before the start), ``a_t``, and ``t`` unless pooled."""
+    t = r.time_of_step
+    steps = np.arange(r.steps)
+    act_table = torch.cat([torch.eye(r.num_actions + 1)[:-1], torch.zeros(1, r.num_actions + 1)])
+    act_table[:-1, -1] = 1.0
+    parts = [act_table[torch.as_tensor(r.actions, dtype=torch.long)]]
+    obs = torch.as_tensor(r.obs, dtype=torch.long)
+    actions = torch.as_tensor(r.actions, dtype=torch.long)
+    for j in range(k):
+        present = torch.as_tensor(t > j)
+        o = torch.where(present, obs[torch.as_tensor(r.obs_position(steps, j))], -1)
+        parts.append(obs_table[o])
+        if j:
+            a = torch.where(present, actions[torch.as_tensor(np.maximum(steps - j, 0))], -1)
+            parts.append(act_table[a])
+    if not pool_time:
+        longest = int(r.lengths.max())
+        if longest <= ONE_HOT_TIMES:
+            parts.append(torch.eye(longest)[torch.as_tensor(t - 1)])
+        else:
+            parts.append(torch.as_tensor(t / longest, dtype=torch.float32)[:, None])
+    return torch.cat(parts, dim=1)
+
+
+def _fit_and_score(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int,
+                   hidden: int, steps: int, seed: int) -> torch.Tensor:
+    """Per-step held-out losses of an MLP fitted on the rows ``train`` (``classes > 0``:
+    cross-entropy over that many classes; else squared error summed over ``y``'s columns)."""
+    threads = torch.get_num_threads()
+    # one thread: these small matrices gain nothing from more, and lose much on a busy machine
+    torch.set_num_threads(1)
+    try:
+        return _fit(x, y, train, classes, hidden, steps, seed)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _fit(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int, hidden: int,
+         steps: int, seed: int) -> torch.Tensor:
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        model = _mlp(x.shape[1], hidden, classes or y.shape[1])
+        optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+        rows = torch.nonzero(train).squeeze(1)
+        for _ in range(steps):
+            batch = rows[torch.randint(len(rows), (256,))]
+            loss = _loss(model(x[batch]), y[batch], classes).mean()
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+        with torch.no_grad():
+            return _loss(model(x), y, classes)
+
+
+def _loss(pred: torch.Tensor, y: torch.Tensor, classes: int) -> torch.Tensor:
+    if classes:
+        return nn.functional.cross_entropy(pred, y, reduction="none")
+    return ((pred - y) ** 2).sum(dim=1)
+
+
+def _ladder(quantity: str, per_step: list[torch.Tensor], r: Rollouts, test: np.ndarray,
+            ks: Sequence[int], confidence: float, tolerance: float, rng: np.random.Generator,
+            resamples: int) -> Ladder:
+    """Paired bootstrap over the held-out episodes ``test`` of each window's loss minus the
+    reference's (the last window)."""
+    episode = r.episode_of_step
+    held = np.isin(episode, test)
+    sums = np.stack([np.bincount(episode[held], loss.numpy()[held], minlength=r.episodes)[test]
+                     for loss in per_step])
+    steps = r.lengths[test]
+    loss = sums.sum(axis=1) / steps.sum()
+    picks = rng.integers(len(test), size=(resamples, len(test)))
+    diff = sums - sums[-1]
+    boot = diff[:, picks].sum(axis=2) / steps[picks].sum(axis=1)
+    alpha = 1.0 - confidence
+    ci = np.quantile(boot, [alpha / 2, 1 - alpha / 2], axis=1).T
+    matches = ci[:, 0] <= tolerance * loss[-1]
+    return Ladder(quantity, tuple(ks), loss, ci, matches)
+
+
+def _check_ks(ks: object) -> tuple[int, ...] | None:
+    if ks is None:
+        return None
+    if isinstance(ks, str) or not isinstance(ks, Sequence) or not ks:
+        raise TypeError(f"ks must be None or a non-empty list of window lengths, got {ks!r}")
+    values = tuple(check_int(f"ks[{i}]", k, 0, MAX_HORIZON) for i, k in enumerate(ks))
+    if list(values) != sorted(set(values)):
+        raise ValueError(f"ks must be distinct and increasing, got {list(values)}")
+    return values
+
+
+def predictive_memory_lengths(
+    source: Rollouts | gym.Env | str,
+    *,
+    ks: Sequence[int] | None = None,
+    test_fraction: float = 0.3,
+    confidence: float = 0.95,
+    tolerance: float = 0.05,
+    hidden: int = 64,
+    train_steps: int = 800,
+    resamples: int = 1000,
+    pool_time: bool = False,
+    fit_seed: int = 0,
+    progress: bool = True,
+    **sampling: Any,
+) -> PredictiveEstimate:
+    """Estimated ``m_reward`` and ``m_transit`` (module docstring).
+
+    ``source``: :class:`~memrl_core.lengths.rollouts.Rollouts`, or an env to roll out with the
+    keyword arguments of :func:`~memrl_core.lengths.rollouts.collect_episodes` (``episodes``
+    is then required). ``ks``: the ladder of windows, increasing (default ``0 .. min(longest
+    episode, 10)``; the last is the reference). ``test_fraction``: the held-out share of the
+    episodes. ``confidence``, ``resamples``: the bootstrap interval. ``tolerance``: how much
+    worse than the reference, relative to its loss, still matches. ``hidden``,
+    ``train_steps``: the MLP's width and its Adam steps (batches of 256). ``fit_seed``: the
+    seed of the fits and of the held-out split. ``progress``: bars over the rollouts and
+    the fits.
+    """
+    ladder = _check_ks(ks)
+    for name, value, allowed in (("test_fraction", test_fraction, OPEN_UNIT),
+                                 ("confidence", confidence, OPEN_UNIT),
+                                 ("tolerance", tolerance, Range(0.0, 1.0, hi_open=True))):
+        check_number(name, value, allowed, integer=False)
+    hidden = check_int("hidden", hidden, 1, MAX_WIDTH)
+    train_steps = check_int("train_steps", train_steps, 1, MAX_COUNT)
+    resamples = check_int("resamples", resamples, 100, MAX_COUNT)
+    fit_seed = check_int("fit_seed", fit_seed, 0, MAX_SEED)
+    pool_time = check_flag("pool_time", pool_time)
+    check_flag("progress", progress)
+    r = rollouts_of(source, sampling, progress, discrete=False)
+    if r.episodes < 4:
+        raise ValueError(f"need at least 4 episodes (training and held-out), got {r.episodes}")
+    longest = int(r.lengths.max())
+    ladder = ladder or tuple(range(min(longest, DEFAULT_LONGEST) + 1))
+    rng = np.random.default_rng(fit_seed)
+    test = np.sort(rng.permutation(r.episodes)[:max(2, round(test_fraction * r.episodes))])
+    train = torch.as_tensor(~np.isin(r.episode_of_step, test))
+    obs_table, one_hot = _tables(r)
+    following = torch.as_tensor(r.obs[r.obs_position(np.arange(r.steps), -1)], dtype=torch.long)
+    targets: dict[str, tuple[torch.Tensor, int]] = {
+        "o_{t+1}": (following, r.num_values) if one_hot else (obs_table[following, :-1], 0)}
+    rewards = torch.as_tensor(r.rewards, dtype=torch.float32)[:, None]
+    if rewards.std() > 0:
+        targets["r_t"] = ((rewards - rewards.mean()) / rewards.std(), 0)
+    losses: dict[str, list[torch.Tensor]] = {name: [] for name in targets}
+    bar = tqdm(total=len(ladder) * len(targets), disable=not progress, unit="fit",
+               desc="fits")
+    for i, k in enumerate(ladder):
+        x = _window_inputs(r, k, obs_table, pool_time)
+        for j, (name, (y, classes)) in enumerate(targets.items()):
+            losses[name].append(_fit_and_score(x, y, train, classes, hidden, train_steps,
+                                               fit_seed + 2 * i + j))
+            bar.update()
+    bar.close()
+    ladders = {name: _ladder(name, per_step, r, test, ladder, confidence, tolerance, rng,
+                             resamples) for name, per_step in losses.items()}
+    return PredictiveEstimate(ladders.get("r_t"), ladders["o_{t+1}"], confidence, tolerance,
+                              ladder[-1] >= longest, r.episodes, len(test), r.steps, pool_time)
