@@ -16,15 +16,19 @@ the conditional mean of the law: a lower bound on what the law depends on).
 The **reference** is the longest window of the ladder: the whole history when it is at least
 the longest episode. The estimate is the smallest ``k`` whose held-out loss **matches** the
 reference's: the lower end of the bootstrap confidence interval (over held-out episodes, paired)
-of ``loss(k) - loss(reference)`` is at most ``tolerance * loss(reference)``, i.e. the data
-cannot tell ``k`` from the reference by more than that.
+of ``loss(k) - loss(reference)`` is at most ``tolerance``. Targets are standardised (the reward
+and each coordinate of a vector observation to variance 1), so the default ``tolerance = 0.01``
+reads "within one per cent of the target's variance" for squared errors and "within 0.01 nats"
+for cross-entropies: the imprecision of a fit (two fits of the same window differ by about
+0.001 here), not a missing dependence.
 
 **It is an estimate, not a bound.** A dependence the model class does not learn in its
-training steps makes the estimate too short; a window that helps only through fitting noise is
-caught by the held-out episodes but not always. The lengths are over the histories the
-behaviour visits, as for counting (:mod:`memrl_core.lengths.rollouts`). ``pool_time=True``
-leaves ``t`` out of the inputs: the time-homogeneous reading of
-:mod:`memrl_core.lengths.estimate`.
+training steps makes the estimate too short, and so does one that matters on histories too
+rare to move the average loss per step by ``tolerance`` (counting sees those); a window that
+helps only through fitting noise is caught by the held-out episodes but not always. The
+lengths are over the histories the behaviour visits, as for counting
+(:mod:`memrl_core.lengths.rollouts`). ``pool_time=True`` leaves ``t`` out of the inputs: the
+time-homogeneous reading of :mod:`memrl_core.lengths.estimate`.
 """
 
 from __future__ import annotations
@@ -124,8 +128,9 @@ class PredictiveEstimate:
         pooled = ", pooled over t" if self.pool_time else ""
         return (f"estimated m_reward = {self.reward_memory}, m_transit = "
                 f"{self.transition_memory} on the visited histories{pooled}: the shortest "
-                f"windows predicting as well as {reference} within a {self.confidence:.0%} "
-                f"bootstrap interval over {self.test_episodes} held-out episodes "
+                f"windows predicting within {self.tolerance:g} of {reference} (a "
+                f"{self.confidence:.0%} bootstrap interval over {self.test_episodes} held-out "
+                f"episodes) "
                 f"({self.episodes} episodes, {self.samples} samples; an estimate, not a bound)")
 
     def __str__(self) -> str:
@@ -200,6 +205,7 @@ def _fit(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int, hi
         torch.manual_seed(seed)
         model = _mlp(x.shape[1], hidden, classes or y.shape[1])
         optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
         rows = torch.nonzero(train).squeeze(1)
         for _ in range(steps):
             batch = rows[torch.randint(len(rows), (256,))]
@@ -207,6 +213,7 @@ def _fit(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int, hi
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            schedule.step()
         with torch.no_grad():
             return _loss(model(x), y, classes)
 
@@ -233,7 +240,7 @@ def _ladder(quantity: str, per_step: list[torch.Tensor], r: Rollouts, test: np.n
     boot = diff[:, picks].sum(axis=2) / steps[picks].sum(axis=1)
     alpha = 1.0 - confidence
     ci = np.quantile(boot, [alpha / 2, 1 - alpha / 2], axis=1).T
-    matches = ci[:, 0] <= tolerance * loss[-1]
+    matches = ci[:, 0] <= tolerance
     return Ladder(quantity, tuple(ks), loss, ci, matches)
 
 
@@ -254,7 +261,7 @@ def predictive_memory_lengths(
     ks: Sequence[int] | None = None,
     test_fraction: float = 0.3,
     confidence: float = 0.95,
-    tolerance: float = 0.05,
+    tolerance: float = 0.01,
     hidden: int = 64,
     train_steps: int = 800,
     resamples: int = 1000,
@@ -270,7 +277,7 @@ def predictive_memory_lengths(
     is then required). ``ks``: the ladder of windows, increasing (default ``0 .. min(longest
     episode, 10)``; the last is the reference). ``test_fraction``: the held-out share of the
     episodes. ``confidence``, ``resamples``: the bootstrap interval. ``tolerance``: how much
-    worse than the reference, relative to its loss, still matches. ``hidden``,
+    worse than the reference (per step, standardised) still matches. ``hidden``,
     ``train_steps``: the MLP's width and its Adam steps (batches of 256). ``fit_seed``: the
     seed of the fits and of the held-out split. ``progress``: bars over the rollouts and
     the fits.
@@ -278,7 +285,7 @@ def predictive_memory_lengths(
     ladder = _check_ks(ks)
     for name, value, allowed in (("test_fraction", test_fraction, OPEN_UNIT),
                                  ("confidence", confidence, OPEN_UNIT),
-                                 ("tolerance", tolerance, Range(0.0, 1.0, hi_open=True))):
+                                 ("tolerance", tolerance, Range(0.0))):
         check_number(name, value, allowed, integer=False)
     hidden = check_int("hidden", hidden, 1, MAX_WIDTH)
     train_steps = check_int("train_steps", train_steps, 1, MAX_COUNT)

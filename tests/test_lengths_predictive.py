@@ -1,0 +1,73 @@
+"""The predictive estimator on rollouts whose memory lengths are known by hand (cue chains, a
+memoryless env with noisy rewards, CartPole with and without its velocities) and by the exact
+calculators (the Passive T-Maze); bad arguments get errors naming them."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from cue_chains import TMazeWalker, noisy_memoryless, reward_cue, transition_cue
+
+from memrl_core.lengths import reward_memory_length, transition_memory_length
+from memrl_core.lengths.predictive import predictive_memory_lengths
+from memrl_core.lengths.tasks import passive_tmaze
+
+FAST = {"train_steps": 400, "progress": False}
+
+
+@pytest.mark.parametrize(("rollouts", "lengths"), [
+    (reward_cue(2, 1500, 5, seed=0), (2, 0)),
+    (transition_cue(2, 1000, 5, seed=0), (0, 2)),
+    (noisy_memoryless(1000, 5, seed=0), (0, 0)),
+])
+def test_known_chains(rollouts, lengths):
+    est = predictive_memory_lengths(rollouts, ks=[0, 1, 2, 3, 4, 5], **FAST)
+    assert (est.reward_memory, est.transition_memory) == lengths
+    assert est.covers_history and "an estimate, not a bound" in est.summary
+
+
+def test_passive_tmaze_against_the_exact_calculators():
+    """The reward of the last step reads o_1 on half the episodes: m_reward is found exactly.
+    The transitions that read o_1 (a step back onto the oracle at t = T) are rare under this
+    behaviour, and their loss is diluted in the average over steps: the estimate may fall
+    short of the exact length (it is not a bound), never beyond it here."""
+    T = 4
+    est = predictive_memory_lengths("memrl/PassiveTMaze-v0", env_kwargs={"T": T},
+                                    episodes=1500, policy=TMazeWalker(T), **FAST)
+    model = passive_tmaze(T)
+    assert est.reward_memory == reward_memory_length(model).length
+    assert 2 <= est.transition_memory <= transition_memory_length(model).length
+
+
+def _positions(env):
+    """CartPole showing only the cart position and the pole angle."""
+    return gym.wrappers.TransformObservation(env, lambda o: o[[0, 2]],
+                                             gym.spaces.Box(-np.inf, np.inf, (2,)))
+
+
+@pytest.mark.parametrize(("occlude", "m_transit"), [(False, 1), (True, 2)])
+def test_cartpole_with_and_without_velocities(occlude, m_transit):
+    """CartPole's Euler step: x_{t+1} = x_t + tau v_t, v_{t+1} = v_t + tau acc(state, a_t)
+    (the same for the angle). With the full state observed, o_{t+1} is a function of o_t and
+    a_t: m_transit = 1. Seeing positions only, v_{t-1} = (x_t - x_{t-1}) / tau and v_t = v_{t-1}
+    + tau acc(o_{t-1}, velocities_{t-1}, a_{t-1}), so o_{t+1} is a function of h_{t-1:t}:
+    m_transit = 2 (one observation does not give the velocity). The reward is 1 at every
+    step: m_reward = 0."""
+    env = gym.make("CartPole-v1")
+    est = predictive_memory_lengths(_positions(env) if occlude else env, episodes=200,
+                                    ks=[0, 1, 2, 3], **FAST)
+    assert est.reward is None and est.reward_memory == 0
+    assert est.transition_memory == m_transit
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"ks": [2, 1]}, ValueError, "ks must be distinct and increasing"),
+    ({"ks": "12"}, TypeError, "ks must be None or a non-empty list"),
+    ({"ks": [-1, 0]}, ValueError, "ks\\[0\\] must be an integer in \\[0, "),
+    ({"tolerance": -0.1}, ValueError, "tolerance must be a finite number >= 0"),
+    ({"confidence": 1.5}, ValueError, "confidence must be a finite number in \\(0, 1\\)"),
+    ({"test_fraction": 0}, ValueError, "test_fraction must be a finite number in \\(0, 1\\)"),
+    ({"train_steps": 0}, ValueError, "train_steps must be an integer in \\[1, "),
+])
+def test_bad_arguments_are_refused(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        predictive_memory_lengths(noisy_memoryless(10, 3, seed=0), **kwargs)
