@@ -6,7 +6,10 @@
 * :mod:`~memrl_core.lengths.scalable`: the same lengths by merging histories with equal beliefs.
 * :mod:`~memrl_core.lengths.results`: the result objects both return;
   :mod:`~memrl_core.lengths.ties`: the tolerances and tie-breaks they share.
-* :mod:`~memrl_core.lengths.estimate`: sampled estimates for black-box Gymnasium environments.
+* :mod:`~memrl_core.lengths.rollouts`, :mod:`~memrl_core.lengths.estimate` and
+  :mod:`~memrl_core.lengths.predictive`: rollouts of black-box Gymnasium environments under a
+  behaviour, and the reward and transition memory lengths estimated from them by counting (a
+  lower bound) and by prediction (an estimate).
 * :mod:`~memrl_core.lengths.tasks`: the tasks of Table 1 and Appendix B as finite models, with
   the paper's estimates; :mod:`~memrl_core.lengths.table1`: our lengths beside them.
 * :mod:`~memrl_core.lengths.theorem1`: Theorem 1 on models where each of its inequalities

@@ -3,9 +3,10 @@ Table 1 and Sec. 5.3).
 
 Table 1 gives the PyBullet-P benchmark a memory length of 2 ("the missing velocities can be
 readily inferred from two successive positions") and the -V benchmark a short one ("the
-missing positions can be approximately deduced by recent velocities"). The sampled estimator
-of :mod:`memrl_core.lengths.estimate` needs finitely many observation values and actions;
-these tasks are continuous, so we check the argument behind the numbers instead: **how well
+missing positions can be approximately deduced by recent velocities"). The sampled
+estimators (:mod:`memrl_core.lengths.estimate`, :mod:`memrl_core.lengths.predictive`) need
+discrete actions; these tasks are continuous, so we check the argument behind the numbers
+instead: **how well
 the hidden half of the state is a function of the last ``k`` steps of history**.
 
 For each ``k``, the history window ``h_{t-k+1:t} = (o_{t-k+1}, a_{t-k+1}, ..., a_{t-1}, o_t)``
