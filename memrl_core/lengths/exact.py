@@ -529,12 +529,12 @@ def optimal_policies(
                                              np.flatnonzero(greedy[i]))
     ties = {k: v for k, v in points.items() if len(v) > 1}
     order = list(ties)
-    total = int(np.prod([len(ties[k]) for k in order], dtype=object)) if order else 1
-    combos = tie_breaks(ties, order, total, max_policies, seed)
+    sizes = [len(ties[k]) for k in order]
+    total = int(np.prod(sizes, dtype=object)) if sizes else 1
     eye = np.eye(model.num_actions)
     policies = []
-    for c, combo in enumerate(combos):
-        chosen = dict(zip(order, combo, strict=True))
+    for c, picks in enumerate(tie_breaks(sizes, total, max_policies, seed)):
+        chosen = {k: ties[k][p] for k, p in zip(order, picks.tolist(), strict=True)}
         table = {h: eye[chosen.get(keys[i], points[keys[i]][0])]
                  for i, h in enumerate(tree.histories)}
         policies.append(TabularPolicy(table, f"pi*_{c + 1}"))

@@ -1,10 +1,19 @@
 """The lengths of :mod:`memrl_core.lengths.exact`, computed by merging histories with equal
 beliefs (Ni et al. 2023, Sec. 2, Defs. 1.A-1.D and 2.A-2.B).
 
-Every quantity in the definitions depends on ``h_{1:t}`` only through the belief
-``b_t = P(s_t | h_{1:t})``: ``E[r_t | h, a] = b_t . r̄_t(., a)``, ``P(o_{t+1} | h, a)``, ``Q*(h, a)``
-and ``A*_t``. So the method works on a **belief graph**: node ``(t, o_t, b_t)``, edge
-``(a_t, o_{t+1})`` to ``(t + 1, o_{t+1}, b_{t+1})`` (Bayes' rule). ``Q*`` is a backward DP on it.
+Every quantity in the definitions depends on ``h_{1:t}`` only through the step ``t`` and the
+belief ``b_t = P(s_t | h_{1:t})``: ``E[r_t | h, a] = b_t . r̄_t(., a)``, ``P(o_{t+1} | h, a)``,
+``Q*(h, a)`` and ``A*_t``. So the method works on a **belief graph**: node ``(t, o_t, b_t)``,
+edge ``(a_t, o_{t+1})`` to ``(t + 1, o_{t+1}, b_{t+1})`` (Bayes' rule). ``Q*`` is a backward DP
+on it.
+
+**Beliefs and nodes.** The Bayes update does not depend on ``t``, and in the tasks of Table 1
+the same few beliefs recur at many steps (a T-Maze at ``T = 1500`` has about 3,000 beliefs and
+2.3 million nodes). So each distinct ``(o, b)`` is stored once, with its law
+``P(o' | b, a)`` and its successor under each ``(a, o')`` (:class:`BeliefGraph`), and the
+nodes of a step are an array of belief indices: step ``t + 1`` is the set of successors of
+step ``t``, found with one ``np.unique`` (:func:`belief_graph`). Every later pass is a numpy
+operation per step, or per sweep over all steps, never a Python loop over nodes.
 
 **Same-suffix test with synchronised pairs.** Two histories with equal last ``n`` observations
 and ``n - 1`` actions reach node pair ``(u, v)``; let ``l_t(u, v)`` be the longest common
@@ -21,19 +30,25 @@ greedy action common to all; the pair test (no two with disjoint greedy sets) is
 the greedy sets that occur have the Helly property, else the suffix classes are built
 (:func:`_policy_memory`).
 
-**Credit assignment.** For a deterministic optimal policy keyed by ``(t, b_t)``, ``G^pi_n`` is
-computed for ``n = 1, 2, ...`` by one sweep over the graph per ``n``; each visited node records
-the first ``n`` where Eq. (2) holds. ``Gmax_n`` / ``Gmin_n`` give the lower bound valid for all
-optimal policies (:func:`memrl_core.lengths.exact.credit_lower_bound`).
+**Credit assignment.** For a deterministic optimal policy ``pi`` keyed by ``(t, b_t)``, the
+``n``-step sums ``G^pi_n(h, a)`` of Eq. (2) are needed only at the histories ``pi`` visits
+and only until Eq. (2) holds there. They are accumulated forward: the law of the node reached
+``k`` steps after ``(h, a)`` is pushed one step per ``n`` (:func:`_credit_of_policy`).
+``Gmax_n`` / ``Gmin_n`` (maxima and minima over optimal continuations, the lower bound valid
+for all optimal policies, :func:`memrl_core.lengths.exact.credit_lower_bound`) need a
+backward DP, run on the nodes that optimal continuations from the undecided histories reach
+(:func:`_credit_lower_bound`).
 
-Complexity, with ``B = sum_t B_t`` nodes and ``K_t`` node pairs that share a last observation
-(``K_t <= B_t^2 / 2``): building the graph costs ``O(B A Ob s)`` (``s`` the largest support size
-times successors), ``Q*`` ``O(B A Ob)``, the pair search at most ``O(sum_t K_t A Ob)`` time and
-memory (back-pointers for the witnesses) and ``O(d sum_t B_t A Ob)`` when it stops after ``d``
-diagonals of about ``B_t`` pairs each (the T-Mazes: ``d <= 3``), credit assignment
-``O(n B A Ob)`` per policy searched, ``n`` the sweeps until every visited history is decided
-(1 for the Passive T-Maze, ``T`` for the Active one). In Python the graph's ``B ~ T^2``
-nodes for the T-Mazes are the limit: building them and the credit sweeps dominate.
+Complexity, with ``N = sum_t N_t`` nodes, ``K`` beliefs, ``E`` the edges ``(a, o)`` of
+positive probability per node (``<= A Ob``) and ``P_t`` node pairs met at step ``t``: the graph
+costs ``O(K E s)`` for the Bayes updates (``s`` the support size times successors) and
+``O(N E log)`` for the steps; ``Q*`` ``O(N A Ob)``; the pair search ``O(sum_t P_t A Ob)``, and
+``O(d N A Ob)`` when it stops after ``d`` diagonals of about ``N_t`` pairs each (the T-Mazes:
+``d <= 3``); the suffix classes, when needed, as many classes per step as there are
+undecided suffixes; the credit of a policy ``O(sum_h c(h) w)`` over the visited histories
+``h`` (``w`` the nodes its law reaches per step); the bound ``O(n R)``, ``R`` the nodes that
+optimal continuations of the ``n``-step undecided histories reach. For the T-Mazes all of
+these are ``O(T^2)`` with numpy calls ``O(T)``, or ``O(T)`` sweeps of a few nodes per step.
 Only same-time comparison (``same_time=True``) is supported; the other reading is brute force.
 """
 
@@ -67,156 +82,258 @@ from memrl_core.lengths.ties import (
     greedy_sets,
     sparse_belief_key,
     tie_breaks,
+    tie_count,
 )
 
 MAX_NODES = 4_000_000  # the T-Mazes at T = 1500 have about 2.3M (passive) and 3.4M nodes
 MAX_PAIRS = 30_000_000
 
 
+# --------------------------------------------------------------------------- the belief graph
 @dataclass(eq=False)
 class BeliefGraph:
-    """Nodes ``(t, o_t, b_t)`` level by level; arrays are indexed ``[t - 1][node]``."""
+    """The belief graph: ``K`` distinct beliefs ``(o, b)`` with what does not depend on the
+    step, and ``N`` nodes ``(t, belief)`` numbered step by step (step ``t`` holds the nodes
+    ``offsets[t - 1] .. offsets[t] - 1``, :meth:`level`)."""
 
     model: TabularPOMDP
-    beliefs: list[list[dict[int, float]]]
-    last_obs: list[np.ndarray]  # (B_t,)
-    rewards: list[np.ndarray]  # (B_t, A)
-    obs_probs: list[np.ndarray]  # (B_t, A, Ob)
-    children: list[np.ndarray]  # (B_t, A, Ob), -1 where P(o | b, a) = 0 or t = T
-    parent: list[np.ndarray]  # (B_t, 3): (parent node, a, o) of a representative history
-    roots_prob: np.ndarray
+    states: np.ndarray  # (K, W): the support of each belief, padded with state 0
+    probs: np.ndarray  # (K, W): its probabilities P(s_t | h), padded with 0
+    obs: np.ndarray  # (K,): its last observation o_t
+    law: np.ndarray  # (K, A, Ob): P(o_{t+1} | b, a)
+    successor: np.ndarray  # (K, A, Ob): the belief after (a, o_{t+1}), -1 where P <= TOL
+    belief: np.ndarray  # (N,): the belief of each node
+    offsets: np.ndarray  # (T + 1,)
+    parent: np.ndarray  # (N,): parent node * A * Ob + a * Ob + o of a representative history
+    rewards: np.ndarray  # (N, A): E[r_t | h, a]
+    roots_prob: np.ndarray  # P(o_1) of each node of step 1
+    keys: np.ndarray  # (N,): (t - 1) * K + belief, sorted, to find a belief's node at t
+    key_nodes: np.ndarray  # (N,): the node of each key
 
     @property
     def num_nodes(self) -> int:
-        return sum(len(x) for x in self.last_obs)
+        return len(self.belief)
 
-    def history(self, t: int, node: int) -> History:
-        """A representative history ``h_{1:t}`` of node ``node`` at step ``t``."""
+    def level(self, t: int) -> np.ndarray:
+        """The nodes of step ``t``."""
+        return np.arange(self.offsets[t - 1], self.offsets[t])
+
+    def step_of(self, nodes: np.ndarray) -> np.ndarray:
+        """The step ``t`` of each node."""
+        return np.searchsorted(self.offsets, nodes, side="right")
+
+    def children(self, nodes: np.ndarray, actions: np.ndarray | None = None) -> np.ndarray:
+        """The node after ``(a, o)`` of each of ``nodes``, shape ``(n, A, Ob)``, or after
+        ``(actions[i], o)``, shape ``(n, Ob)``; -1 where ``P(o | b, a) <= TOL`` or ``t = T``."""
+        b = self.belief[nodes]
+        nxt = self.successor[b] if actions is None else self.successor[b, actions]
+        t = self.step_of(nodes).reshape((-1,) + (1,) * (nxt.ndim - 1))
+        ok = (nxt >= 0) & (t < self.model.horizon)
+        out = np.full(nxt.shape, -1, dtype=np.int64)
+        key = (np.broadcast_to(t, nxt.shape)[ok]) * len(self.obs) + nxt[ok]
+        out[ok] = self.key_nodes[np.searchsorted(self.keys, key)]
+        return out
+
+    def history(self, node: int) -> History:
+        """A representative history ``h_{1:t}`` of ``node``."""
+        A, Ob = self.model.num_actions, self.model.num_obs
         out: list[int] = []
-        while t > 1:
-            p, a, o = (int(x) for x in self.parent[t - 1][node])
-            out = [a, o, *out]
-            node, t = p, t - 1
-        return (int(self.last_obs[0][node]), *out)
+        code = int(self.parent[node])
+        while code >= 0:
+            out = [(code % (A * Ob)) // Ob, code % Ob, *out]
+            node = code // (A * Ob)
+            code = int(self.parent[node])
+        return (int(self.obs[self.belief[node]]), *out)
+
+    def node_of(self, history: History) -> int:
+        """The node that ``history`` reaches."""
+        first = self.level(1)
+        node = int(first[self.obs[self.belief[first]] == history[0]][0])
+        for k in range(1, len(history), 2):
+            node = int(self.children(np.array([node]))[0, history[k], history[k + 1]])
+        return node
 
 
-def _key(o: int, dist: dict[int, float]) -> tuple:
-    total = sum(dist.values())
-    return (o, tuple(sorted((s, round(p / total, 12)) for s, p in dist.items())))
-
-
-def _belief_step(model: TabularPOMDP, b: dict[int, float]) -> tuple:
-    """What a node with belief ``b`` needs, whatever its step: its support and probabilities,
-    ``P(o' | b, a)`` (shape ``(A, Ob)``), and for each ``(a, o')`` of positive probability the
-    key and the belief of the child (Bayes' rule)."""
-    succ, emit = model.successors, model.O
-    states = np.fromiter(b.keys(), dtype=np.int64)
-    probs = np.fromiter(b.values(), dtype=np.float64)
-    po = np.zeros((model.num_actions, model.num_obs))
-    branches = []
+def _kernel(model: TabularPOMDP) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``P(. | s, a)`` as sparse rows, per action ``a``: ``(row starts (S + 1,), next states,
+    probabilities)``."""
+    S = model.num_states
+    out = []
     for a in range(model.num_actions):
-        pred: dict[int, float] = {}
-        for s, p in zip(states, probs, strict=True):
-            ns, np_ = succ[s][a]
-            for s2, q in zip(ns.tolist(), np_.tolist(), strict=True):
-                pred[s2] = pred.get(s2, 0.0) + p * q
-        ps = np.fromiter(pred.keys(), dtype=np.int64)
-        pp = np.fromiter(pred.values(), dtype=np.float64)
-        po[a] = pp @ emit[ps]
-        for o in np.flatnonzero(po[a] > TOL):
-            d = {int(s): float(p * emit[s, o]) for s, p in zip(ps, pp, strict=True)
-                 if emit[s, o] > 0}
-            z = sum(d.values())
-            branches.append((a, int(o), _key(int(o), d), {s: p / z for s, p in d.items()}))
-    return states, probs, po, branches
+        s, s2 = np.nonzero(model.P[:, a, :] > 0)
+        starts = np.concatenate([[0], np.cumsum(np.bincount(s, minlength=S))])
+        out.append((starts, s2, model.P[s, a, s2]))
+    return out
+
+
+def _predict(kernel: tuple[np.ndarray, np.ndarray, np.ndarray], num_states: int,
+             states: np.ndarray, probs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``P(s_{t+1} | b, a)`` for a batch of beliefs (rows of ``states`` / ``probs``) as
+    entries ``(row, s', p)`` sorted by row and state."""
+    starts, nxt, q = kernel
+    f, w = np.nonzero(probs > 0)
+    s, p = states[f, w], probs[f, w]
+    counts = starts[s + 1] - starts[s]
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    index = np.repeat(starts[s], counts) + np.arange(len(first)) - first
+    row = np.repeat(f, counts)
+    key, inverse = np.unique(row * num_states + nxt[index], return_inverse=True)
+    mass = np.bincount(inverse, np.repeat(p, counts) * q[index], minlength=len(key))
+    return key // num_states, key % num_states, mass
+
+
+def _observe(emit: np.ndarray, rows: np.ndarray, states: np.ndarray, mass: np.ndarray,
+             num_rows: int) -> tuple[np.ndarray, list[tuple[int, int, tuple, list[float]]]]:
+    """Bayes' rule after a prediction ``(rows, states, mass)``: ``P(o | row)``, shape
+    ``(num_rows, Ob)``, and for each ``(row, o)`` of probability above ``TOL`` the posterior
+    ``(row, o, states, probabilities)``."""
+    joint = mass[:, None] * emit[states]
+    law = np.zeros((num_rows, emit.shape[1]))
+    for o in range(emit.shape[1]):
+        law[:, o] = np.bincount(rows, joint[:, o], minlength=num_rows)
+    e, o = np.nonzero((emit[states] > 0) & (law[rows] > TOL))
+    if not len(e):
+        return law, []
+    order = np.lexsort((states[e], o, rows[e]))
+    e, o = e[order], o[order]
+    group = rows[e] * emit.shape[1] + o
+    cuts = np.flatnonzero(np.diff(group)) + 1
+    starts = np.concatenate([[0], cuts]).astype(np.int64)
+    ends = np.concatenate([cuts, [len(e)]]).astype(np.int64)
+    values = joint[e, o].tolist()
+    kept = states[e].tolist()
+    posts = []
+    for i, j in zip(starts.tolist(), ends.tolist(), strict=True):
+        z = sum(values[i:j])
+        posts.append((int(rows[e[i]]), int(o[i]), tuple(kept[i:j]), [v / z for v in values[i:j]]))
+    return law, posts
+
+
+class _Beliefs:
+    """The beliefs met so far, growing as the graph is built: each new ``(o, b)`` gets an
+    index (keyed by ``o`` and ``b`` rounded to 12 digits) and, once expanded, its law and
+    successors."""
+
+    def __init__(self, model: TabularPOMDP) -> None:
+        self.model = model
+        self.kernel = _kernel(model)
+        self.index: dict[tuple, int] = {}
+        self.rows: list[tuple[int, tuple, list[float]]] = []
+        A, Ob = model.num_actions, model.num_obs
+        self.law = np.zeros((0, A, Ob))
+        self.successor = np.zeros((0, A, Ob), dtype=np.int64)
+        self.states = np.zeros((0, 1), dtype=np.int64)
+        self.probs = np.zeros((0, 1))
+
+    def add(self, o: int, states: tuple, probs: list[float]) -> int:
+        key = (o, states, tuple(round(p, 12) for p in probs))
+        k = self.index.get(key)
+        if k is None:
+            k = self.index[key] = len(self.rows)
+            self.rows.append((o, states, probs))
+        return k
+
+    def expand(self) -> None:
+        """Law and successors of every belief added since the last call (one batch)."""
+        old, K = len(self.law), len(self.rows)
+        if old == K:
+            return
+        new = self.rows[old:]
+        W = max(self.states.shape[1], max(len(s) for _, s, _ in new))
+        states = np.zeros((K, W), dtype=np.int64)
+        probs = np.zeros((K, W))
+        states[:old, :self.states.shape[1]] = self.states
+        probs[:old, :self.probs.shape[1]] = self.probs
+        for k, (_, s, p) in enumerate(new, start=old):
+            states[k, :len(s)] = s
+            probs[k, :len(p)] = p
+        self.states, self.probs = states, probs
+        A, Ob = self.model.num_actions, self.model.num_obs
+        law = np.zeros((K - old, A, Ob))
+        successor = np.full((K - old, A, Ob), -1, dtype=np.int64)
+        for a in range(A):
+            rows, nxt, mass = _predict(self.kernel[a], self.model.num_states, states[old:],
+                                       probs[old:])
+            law[:, a], posts = _observe(self.model.O, rows, nxt, mass, K - old)
+            for row, o, s, p in posts:
+                successor[row, a, o] = self.add(o, s, p)
+        self.law = np.concatenate([self.law, law])
+        self.successor = np.concatenate([self.successor, successor])
 
 
 def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph:
-    """Build the belief graph forward from ``b0`` (raises past ``max_nodes`` nodes)."""
-    A, Ob, T = check_model(model).num_actions, model.num_obs, model.horizon
-    emit = model.O
-    level: dict[tuple, int] = {}
-    dists: list[dict[int, float]] = []
-    p1 = model.b0 @ emit
-    for o in np.flatnonzero(p1 > TOL):
-        joint = model.b0 * emit[:, o]
-        d = {int(s): float(joint[s]) for s in np.flatnonzero(joint > 0)}
-        level[_key(int(o), d)] = len(dists)
-        dists.append({s: p / sum(d.values()) for s, p in d.items()})
-    beliefs, last_obs, rewards, obs_probs, children = [dists], [], [], [], []
-    parents = [np.full((len(dists), 3), -1, dtype=np.int64)]
-    last_obs.append(np.array([k[0] for k in level], dtype=np.int64))
-    total = len(dists)
-    steps: dict[tuple, tuple] = {}  # the same belief recurs at many steps: one Bayes update
+    """Build the belief graph forward from ``b0`` (raises past ``max_nodes`` nodes).
+
+    Step ``t + 1`` is the set of successors of the beliefs of step ``t``, in the order in
+    which a scan of the nodes of ``t`` by ``(node, a, o)`` first meets them."""
+    check_model(model)
+    check_int("max_nodes", max_nodes, 1)
+    A, Ob, T = model.num_actions, model.num_obs, model.horizon
+    AO = A * Ob
+    beliefs = _Beliefs(model)
+    support = np.flatnonzero(model.b0 > 0)
+    p1, posts = _observe(model.O, np.zeros(len(support), dtype=np.int64), support,
+                         model.b0[support], 1)
+    level = np.array([beliefs.add(o, s, p) for _, o, s, p in posts], dtype=np.int64)
+    levels, parents = [level], [np.full(len(level), -1, dtype=np.int64)]
+    rewards = []
+    total, start = len(level), 0  # start: the first node of step t
     for t in range(1, T + 1):
-        cur = beliefs[-1]
-        B = len(cur)
-        rew = np.zeros((B, A))
-        po = np.zeros((B, A, Ob))
-        kids = np.full((B, A, Ob), -1, dtype=np.int64)
-        nxt: dict[tuple, int] = {}
-        nxt_d: list[dict[int, float]] = []
-        nxt_parent: list[tuple[int, int, int]] = []
-        nxt_obs: list[int] = []
-        table = model.reward_table[t - 1]
-        for i, b in enumerate(cur):
-            signature = tuple(b.items())
-            step = steps.get(signature)
-            if step is None:
-                step = steps[signature] = _belief_step(model, b)
-            states, probs, po[i], branches = step
-            rew[i] = probs @ table[states]
-            if t == T:
-                continue
-            for a, o, key, child in branches:
-                j = nxt.get(key)
-                if j is None:
-                    j = nxt[key] = len(nxt_d)
-                    nxt_d.append(child)
-                    nxt_parent.append((i, a, o))
-                    nxt_obs.append(o)
-                kids[i, a, o] = j
-        rewards.append(rew)
-        obs_probs.append(po)
-        children.append(kids)
-        if t < T:
-            total += len(nxt_d)
-            if total > max_nodes:
-                raise ModelTooLargeError(
-                    f"the belief graph exceeds max_nodes={max_nodes} nodes by t={t + 1} of "
-                    f"T={T}; beliefs do not merge enough for memrl_core.lengths.scalable: "
-                    f"estimate the lengths from samples with memrl_core.lengths.estimate"
-                )
-            beliefs.append(nxt_d)
-            parents.append(np.array(nxt_parent, dtype=np.int64).reshape(-1, 3))
-            last_obs.append(np.array(nxt_obs, dtype=np.int64))
-    return BeliefGraph(model, beliefs, last_obs, rewards, obs_probs, children, parents,
-                       p1[p1 > TOL])
+        beliefs.expand()
+        rewards.append(np.einsum("bw,bwa->ba", beliefs.probs[level],
+                                 model.reward_table[t - 1][beliefs.states[level]]))
+        if t == T:
+            break
+        nxt = beliefs.successor[level].reshape(-1)
+        edges = np.flatnonzero(nxt >= 0)
+        found, first = np.unique(nxt[edges], return_index=True)
+        order = np.argsort(first)
+        total += len(order)
+        if total > max_nodes:
+            raise ModelTooLargeError(
+                f"the belief graph exceeds max_nodes={max_nodes} nodes by t={t + 1} of "
+                f"T={T}; beliefs do not merge enough for memrl_core.lengths.scalable: "
+                f"estimate the lengths from samples with memrl_core.lengths.estimate"
+            )
+        parents.append(start * AO + edges[first[order]])
+        start += len(level)
+        level = found[order]
+        levels.append(level)
+    K = len(beliefs.rows)
+    offsets = np.concatenate([[0], np.cumsum([len(x) for x in levels])])
+    keys = np.concatenate([(t - 1) * K + np.sort(x) for t, x in enumerate(levels, start=1)])
+    key_nodes = np.concatenate([offsets[t - 1] + np.argsort(x) for t, x in
+                                enumerate(levels, start=1)])
+    return BeliefGraph(model, beliefs.states, beliefs.probs,
+                       np.array([o for o, _, _ in beliefs.rows], dtype=np.int64), beliefs.law,
+                       beliefs.successor, np.concatenate(levels), offsets,
+                       np.concatenate(parents), np.concatenate(rewards), p1[0][p1[0] > TOL],
+                       keys, key_nodes)
 
 
-def optimal_q(graph: BeliefGraph) -> list[np.ndarray]:
-    """``Q*_t(b, a) = r̄_t(b, a) + gamma sum_o P(o | b, a) max_a' Q*_{t+1}(b', a')``."""
+def optimal_q(graph: BeliefGraph) -> np.ndarray:
+    """``Q*_t(b, a) = r̄_t(b, a) + gamma sum_o P(o | b, a) max_a' Q*_{t+1}(b', a')`` of every
+    node, shape ``(N, A)``."""
     T, gamma = graph.model.horizon, graph.model.gamma
-    Q = [None] * T
-    Q[T - 1] = graph.rewards[T - 1].copy()
+    Q = graph.rewards.copy()
     for t in range(T - 1, 0, -1):
-        kids = graph.children[t - 1]
-        v = np.where(kids >= 0, Q[t].max(axis=1)[np.maximum(kids, 0)], 0.0)
-        Q[t - 1] = graph.rewards[t - 1] + gamma * np.einsum("bao,bao->ba",
-                                                            graph.obs_probs[t - 1], v)
+        nodes = graph.level(t)
+        kids = graph.children(nodes) - graph.offsets[t]  # nodes of step t + 1, from 0
+        V = Q[graph.level(t + 1)].max(axis=1)
+        v = np.where(kids >= 0, V[np.maximum(kids, 0)], 0.0)
+        Q[nodes] += gamma * np.einsum("bao,bao->ba", graph.law[graph.belief[nodes]], v)
     return Q
 
 
 # --------------------------------------------------------------------------- pair search
-def _differ(f: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """Pairs whose rows of ``f`` differ (the reward, transition and value tests)."""
-    d = np.abs(f[i] - f[j]) > VALUE_TOL
-    return d.reshape(len(i), -1).any(axis=1)
+def _differ(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Pairs whose rows differ (the reward, transition and value tests)."""
+    return (np.abs(x - y) > VALUE_TOL).reshape(len(x), -1).any(axis=1)
 
 
-def _disjoint(g: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+def _disjoint(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Pairs whose greedy sets ``A*`` share no action (the policy-memory test)."""
-    return ~(g[i] & g[j]).any(axis=1)
+    return ~(x & y).any(axis=1)
 
 
 @dataclass
@@ -234,12 +351,12 @@ class _Diagonal:
 
 @dataclass
 class _Quantity:
-    """A quantity whose memory length is searched: its rows ``values[t - 1]``, the test
+    """A quantity whose memory length is searched: its rows ``rows(nodes)``, the test
     ``clash`` of two rows, the last step ``t_max`` compared, and the longest shared suffix
     ``n`` of a clashing pair found so far with where it was found (diagonal, ``t``, index)."""
 
-    values: list[np.ndarray]
-    clash: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    rows: Callable[[np.ndarray], np.ndarray]
+    clash: Callable[[np.ndarray, np.ndarray], np.ndarray]
     t_max: int
     n: int = 0
     where: tuple[_Diagonal, int, int] | None = None
@@ -257,17 +374,17 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
     future), and the search stops once no later diagonal can beat every quantity's best,
     ``n <= t_max - t0 + 1``. So each pair is handled once, as in a sweep over all pairs, and
     a task whose memory is long stops after a few diagonals."""
-    T, A, Ob = graph.model.horizon, graph.model.num_actions, graph.model.num_obs
-    sizes = [len(x) for x in graph.last_obs]
+    T, N = graph.model.horizon, graph.num_nodes
     seen: list[np.ndarray] = [np.zeros(0, dtype=np.int64) for _ in range(T)]
     stored = 0
     for t0 in range(2, T + 1):
         if all(q.n >= q.t_max - t0 + 1 for q in quantities):
             return
-        obs = graph.last_obs[t0 - 1]
+        nodes = graph.level(t0)
+        obs = graph.obs[graph.belief[nodes]]
         order = np.argsort(obs, kind="stable")
         seeds = []
-        for g in np.split(order, np.flatnonzero(np.diff(obs[order])) + 1):
+        for g in np.split(nodes[order], np.flatnonzero(np.diff(obs[order])) + 1):
             if len(g) > 1:
                 a, b = np.triu_indices(len(g), 1)
                 seeds.append(np.stack([np.minimum(g[a], g[b]), np.maximum(g[a], g[b])]))
@@ -278,8 +395,7 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
         U, V = seed[0], seed[1]
         parent = np.full(len(U), -1, dtype=np.int64)
         for t in range(t0, T + 1):
-            key = U * sizes[t - 1] + V
-            key, first = np.unique(key, return_index=True)
+            key, first = np.unique(U * N + V, return_index=True)
             new = ~np.isin(key, seen[t - 1], assume_unique=True)
             first = first[new]
             U, V, parent = U[first], V[first], parent[first]
@@ -298,32 +414,18 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             n = t - t0 + 1
             for q in quantities:
                 if t <= q.t_max and n > q.n:
-                    bad = np.flatnonzero(q.clash(q.values[t - 1], U, V))
+                    bad = np.flatnonzero(q.clash(q.rows(U), q.rows(V)))
                     if len(bad):
                         q.n, q.where = n, (diagonal, t, int(bad[0]))
             if t == T:
                 break
-            kids = graph.children[t - 1]
-            ni, nj, npar = [], [], []
-            idx = np.arange(len(U))
-            for a in range(A):
-                for o in range(Ob):
-                    u, v = kids[U, a, o], kids[V, a, o]
-                    ok = (u >= 0) & (v >= 0) & (u != v)
-                    if ok.any():
-                        ni.append(np.minimum(u[ok], v[ok]))
-                        nj.append(np.maximum(u[ok], v[ok]))
-                        npar.append(idx[ok] * (A * Ob) + a * Ob + o)
-            if not ni:
+            ku = graph.children(U).reshape(len(U), -1)
+            kv = graph.children(V).reshape(len(V), -1)
+            step, idx = np.nonzero(((ku >= 0) & (kv >= 0) & (ku != kv)).T)  # by (a, o), pair
+            if not len(idx):
                 break
-            U, V, parent = np.concatenate(ni), np.concatenate(nj), np.concatenate(npar)
-
-
-def _node_of(graph: BeliefGraph, history: History) -> int:
-    node = int(np.flatnonzero(graph.last_obs[0] == history[0])[0])
-    for k in range(1, len(history), 2):
-        node = int(graph.children[k // 2][node, history[k], history[k + 1]])
-    return node
+            u, v = ku[idx, step], kv[idx, step]
+            U, V, parent = np.minimum(u, v), np.maximum(u, v), idx * ku.shape[1] + step
 
 
 def _pair_histories(graph: BeliefGraph, where: tuple[_Diagonal, int, int],
@@ -339,7 +441,7 @@ def _pair_histories(graph: BeliefGraph, where: tuple[_Diagonal, int, int],
         tail = [a, o, *tail]
         t -= 1
     u, v = int(diagonal.U[0][k]), int(diagonal.V[0][k])
-    return (*graph.history(t, u), *tail), (*graph.history(t, v), *tail)
+    return (*graph.history(u), *tail), (*graph.history(v), *tail)
 
 
 def _memory_result(graph: BeliefGraph, q: _Quantity, quantity: str,
@@ -350,14 +452,15 @@ def _memory_result(graph: BeliefGraph, q: _Quantity, quantity: str,
         n, pair = q.n, _pair_histories(graph, q.where)
     else:
         for t in range(1, q.t_max + 1):
-            f = q.values[t - 1]
-            hit = np.flatnonzero(q.clash(f, np.zeros(len(f), dtype=np.int64), np.arange(len(f))))
+            nodes = graph.level(t)
+            f = q.rows(nodes)
+            hit = np.flatnonzero(q.clash(np.broadcast_to(f[0], f.shape), f))
             if len(hit):
-                n, pair = 0, (graph.history(t, 0), graph.history(t, int(hit[0])))
+                n, pair = 0, (graph.history(int(nodes[0])), graph.history(int(nodes[hit[0]])))
                 break
         else:
             return MemoryResult(0, quantity, None)
-    rows = tuple(q.values[len(h) // 2][_node_of(graph, h)] for h in pair)
+    rows = tuple(q.rows(np.array([graph.node_of(h)]))[0] for h in pair)
     action = None
     if per_action:
         action = differing_action(rows[0], rows[1])
@@ -371,13 +474,13 @@ HELLY_STEPS = 100_000  # the most families the Helly check tries before the clas
 MAX_CLASSES = 2_000_000  # the most suffix classes the class test builds before it gives up
 
 
-def _helly(greedy: list[np.ndarray]) -> bool:
+def _helly(greedy: np.ndarray) -> bool:
     """Whether every family of the greedy sets that occur, whose members share an action two by
     two, has an action common to all (then the pair test is the class test). Always true for
     ``A <= 2`` or nested sets; checked by a search over pairwise-meeting families (``False``
     when the search is longer than ``HELLY_STEPS``)."""
-    weights = 1 << np.arange(greedy[0].shape[1], dtype=object)
-    masks = sorted({int(row @ weights) for level in greedy for row in level})
+    rows = np.unique(np.packbits(greedy, axis=1, bitorder="little"), axis=0)
+    masks = sorted(int.from_bytes(row.tobytes(), "little") for row in rows)
     steps = 0
 
     def extend(start: int, common: int, chosen: list[int]) -> bool:
@@ -395,117 +498,146 @@ def _helly(greedy: list[np.ndarray]) -> bool:
 
 
 @dataclass
-class _Class:
-    """A suffix class: the nodes ``nodes`` at step ``t0 + k`` that histories ending with one
-    suffix reach; ``parent`` is the class at ``k - 1`` and the ``(a, o)`` that extends it."""
+class _Classes:
+    """The suffix classes of one length ``k`` from a start step ``t0``: class ``i`` is the set
+    of nodes ``members[starts[i]:starts[i + 1]]`` (ascending) of step ``t0 + k`` that the
+    histories ending with one suffix reach; ``parent[i]`` is its class at ``k - 1`` and
+    ``step[i]`` the ``a * Ob + o`` that extends it (-1 at ``k = 0``)."""
 
-    nodes: np.ndarray
-    common: np.ndarray  # the greedy actions shared by all of ``nodes``
-    parent: int
-    step: tuple[int, int]
+    members: np.ndarray
+    starts: np.ndarray
+    parent: np.ndarray
+    step: np.ndarray
+
+    def common(self, greedy: np.ndarray) -> np.ndarray:
+        """The greedy actions shared by all members of each class, shape ``(C, A)``."""
+        return np.logical_and.reduceat(greedy[self.members], self.starts[:-1], axis=0)
+
+    def nodes(self, i: int) -> np.ndarray:
+        return self.members[self.starts[i]:self.starts[i + 1]]
 
 
-def _class_memory(graph: BeliefGraph, greedy: list[np.ndarray], known: int,
+def _images(graph: BeliefGraph, classes: _Classes) -> _Classes:
+    """The classes one step longer: the image of each class under each ``(a, o)``, in the
+    order (class, ``a``, ``o``), keeping those of two nodes or more (a class of one node
+    cannot fail) and the first of equal images (equal sets have equal futures)."""
+    N, AO = graph.num_nodes, graph.model.num_actions * graph.model.num_obs
+    kids = graph.children(classes.members).reshape(len(classes.members), AO)
+    owner = np.repeat(np.arange(len(classes.parent)), np.diff(classes.starts))
+    m, ao = np.nonzero(kids >= 0)
+    key = np.unique((owner[m] * AO + ao) * N + kids[m, ao])
+    combo, child = key // N, key % N
+    groups, first, size = np.unique(combo, return_index=True, return_counts=True)
+    keep = size >= 2
+    for s in np.unique(size[keep]):
+        same = np.flatnonzero(keep & (size == s))
+        _, unique_rows = np.unique(child[first[same][:, None] + np.arange(s)], axis=0,
+                                   return_index=True)
+        keep[same] = False
+        keep[same[unique_rows]] = True
+    kept = np.flatnonzero(keep)
+    members = child[np.repeat(keep, size)]
+    starts = np.concatenate([[0], np.cumsum(size[kept])])
+    return _Classes(members, starts, groups[kept] // AO, groups[kept] % AO)
+
+
+def _start_classes(graph: BeliefGraph, t0: int) -> _Classes:
+    """The classes of length 1 at step ``t0``: its nodes grouped by ``o_t0``."""
+    nodes = graph.level(t0)
+    obs = graph.obs[graph.belief[nodes]]
+    order = np.argsort(obs, kind="stable")
+    cuts = np.flatnonzero(np.diff(obs[order])) + 1
+    C = len(cuts) + 1
+    return _Classes(nodes[order], np.concatenate([[0], cuts, [len(nodes)]]),
+                    np.full(C, -1), np.full(C, -1))
+
+
+def _class_memory(graph: BeliefGraph, greedy: np.ndarray, known: int,
                   max_classes: int) -> tuple[int, tuple | None] | None:
     """``1 + max n`` over suffix classes of length ``n`` whose greedy sets have no common
     action (the definition's test, Def. 1.C with ``min`` over optimal policies), searching only
     ``n > known`` (a length already shown to fail), and where it was found:
-    ``(t0, level classes, index)``. ``None`` when more than ``max_classes`` classes are needed.
+    ``(t0, classes of each length, length index)``. ``None`` when more than ``max_classes``
+    classes are needed.
 
     The classes of length ``n`` at step ``t`` are the images of those of length ``n - 1`` at
     ``t - 1`` under each ``(a, o)``, so one forward pass from each start step ``t0`` (the
-    nodes of ``t0`` grouped by ``o_t0``) gives the classes of every length ending ``t0 + k``.
-    Histories from ``t0 = 1`` are whole histories, one node each, and never fail."""
-    T, A, Ob = graph.model.horizon, graph.model.num_actions, graph.model.num_obs
+    nodes of ``t0`` grouped by ``o_t0``) gives the classes of every length ending ``t0 + k``,
+    one numpy pass per step (:func:`_images`). Histories from ``t0 = 1`` are whole
+    histories, one node each, and never fail."""
+    T = graph.model.horizon
     best, where, built = known, None, 0
     for t0 in range(2, T + 1):
         if T - t0 + 1 <= best:  # no class from t0 is longer than the failure known
             break
-        obs = graph.last_obs[t0 - 1]
-        level = []
-        for o in np.unique(obs):
-            nodes = np.flatnonzero(obs == o)
-            level.append(_Class(nodes, greedy[t0 - 1][nodes].all(axis=0), -1, (-1, -1)))
-        levels = [level]
+        levels = [_start_classes(graph, t0)]
         for k in range(T - t0 + 1):
-            if k + 1 > best and any(not c.common.any() for c in level):
+            if k + 1 > best and not levels[k].common(greedy).any(axis=1).all():
                 best, where = k + 1, (t0, levels, k)
             if t0 + k == T:
                 break
-            kids = graph.children[t0 + k - 1]
-            g = greedy[t0 + k]
-            seen: dict[bytes, int] = {}
-            nxt = []
-            for i, c in enumerate(level):
-                for a in range(A):
-                    for o in range(Ob):
-                        image = np.unique(kids[c.nodes, a, o])
-                        image = image[image >= 0]
-                        if len(image) < 2 or image.tobytes() in seen:
-                            continue  # a class of one node cannot fail
-                        seen[image.tobytes()] = len(nxt)
-                        nxt.append(_Class(image, g[image].all(axis=0), i, (a, o)))
-            built += len(nxt)
+            levels.append(_images(graph, levels[k]))
+            built += len(levels[-1].parent)
             if built > max_classes:
                 return None
-            level = nxt
-            levels.append(level)
-            if not level:
+            if not len(levels[-1].parent):
                 break
     return best, where
 
 
-def _class_witness(graph: BeliefGraph, greedy: list[np.ndarray],
+def _class_witness(graph: BeliefGraph, greedy: np.ndarray,
                    where: tuple) -> tuple[tuple[History, ...], tuple[np.ndarray, ...]]:
     """Histories of a failing class (a few members whose greedy sets share no action, each
     reached by the class's suffix) and their greedy sets."""
     t0, levels, k = where
-    c = next(c for c in levels[k] if not c.common.any())
+    Ob = graph.model.num_obs
+    c = int(np.flatnonzero(~levels[k].common(greedy).any(axis=1))[0])
     steps = []
-    node = c
+    i = c
     for j in range(k, 0, -1):
-        steps.append(node.step)
-        node = levels[j - 1][node.parent]
+        steps.append(divmod(int(levels[j].step[i]), Ob))
+        i = int(levels[j].parent[i])
     steps.reverse()
-    t = t0 + k
     chosen, common = [], np.ones(graph.model.num_actions, dtype=bool)
-    for w in c.nodes:
-        if (common & greedy[t - 1][w]).sum() < common.sum():
+    for w in levels[k].nodes(c):
+        if (common & greedy[w]).sum() < common.sum():
             chosen.append(int(w))
-            common &= greedy[t - 1][w]
+            common &= greedy[w]
             if not common.any():
                 break
+    tail = [x for step in steps for x in step]
     histories = []
     for w in chosen:
-        for u in node.nodes:  # a start node whose walk along the suffix ends at w
+        for u in levels[0].nodes(i):  # a start node whose walk along the suffix ends at w
             v = int(u)
-            for j, (a, o) in enumerate(steps):
-                v = int(graph.children[t0 + j - 1][v, a, o])
+            for a, o in steps:
+                v = int(graph.children(np.array([v]))[0, a, o])
                 if v < 0:
                     break
             if v == w:
-                tail = [x for step in steps for x in step]
-                histories.append((*graph.history(t0, int(u)), *tail))
+                histories.append((*graph.history(int(u)), *tail))
                 break
-    return tuple(histories), tuple(greedy[t - 1][w].astype(int) for w in chosen)
+    return tuple(histories), tuple(greedy[w].astype(int) for w in chosen)
 
 
-def _policy_memory(graph: BeliefGraph, pairs: MemoryResult, greedy: list[np.ndarray],
+def _policy_memory(graph: BeliefGraph, pairs: MemoryResult, greedy: np.ndarray,
                    max_classes: int) -> MemoryResult:
     """``min l_mem(pi*)``: the smallest ``n`` such that in every class of histories sharing
     a length-``n`` suffix the greedy sets have a common action. The pair test (no two members
     with disjoint greedy sets) is a lower bound and is exact when the greedy sets have the
     Helly property (:func:`_helly`); otherwise the classes themselves are built. ``pairs``
-    is the pair test's result. If that
-    needs more than ``max_classes`` classes the result is the pair bound, marked inexact."""
+    is the pair test's result. If that needs more than ``max_classes`` classes the result is
+    the pair bound, marked inexact."""
     quantity = pairs.quantity
     length, witness = pairs.length, pairs.witness
+    T = graph.model.horizon
     if length == 0:  # n = 0: the class of a step is all its nodes
-        empty = [t for t, level in enumerate(greedy, start=1) if not level.all(axis=0).any()]
+        empty = [t for t in range(1, T + 1)
+                 if not greedy[graph.level(t)].all(axis=0).any()]
         if empty:
-            nodes = np.arange(len(greedy[empty[0] - 1]))
-            where = (empty[0], [[_Class(nodes, np.zeros(0, dtype=bool), -1, (-1, -1))]], 0)
-            histories, values = _class_witness(graph, greedy, where)
+            nodes = graph.level(empty[0])
+            start = _Classes(nodes, np.array([0, len(nodes)]), np.array([-1]), np.array([-1]))
+            histories, values = _class_witness(graph, greedy, (empty[0], [start], 0))
             length = 1
             witness = MemoryWitness(quantity, 0, histories, values, None, graph.model)
     if not _helly(greedy):
@@ -529,110 +661,199 @@ def _check_same_time(same_time: bool) -> None:
 
 
 # --------------------------------------------------------------------------- credit assignment
-def _policy_visits(graph: BeliefGraph, action: list[np.ndarray]) -> list[np.ndarray]:
-    seen = [np.zeros(len(x), dtype=bool) for x in graph.last_obs]
-    seen[0][:] = True
+def _policy_visits(graph: BeliefGraph, action: np.ndarray) -> np.ndarray:
+    """The nodes that the deterministic policy ``action[node]`` reaches with positive
+    probability."""
+    seen = np.zeros(graph.num_nodes, dtype=bool)
+    seen[graph.level(1)] = True
     for t in range(1, graph.model.horizon):
-        nodes = np.flatnonzero(seen[t - 1])
-        kids = graph.children[t - 1][nodes, action[t - 1][nodes]]
-        seen[t][kids[kids >= 0]] = True
+        nodes = graph.level(t)
+        nodes = nodes[seen[nodes]]
+        kids = graph.children(nodes, action[nodes])
+        seen[kids[kids >= 0]] = True
     return seen
 
 
-def _credit_of_policy(graph, Q, action) -> tuple[int, CreditWitness]:
-    """``c(pi)`` of the deterministic policy ``action[t - 1][node]`` (Def. 2.B) by computing
-    ``G^pi_n`` for ``n = 1, 2, ...`` on the whole graph, one sweep per ``n``."""
-    T, gamma = graph.model.horizon, graph.model.gamma
-    greedy = [greedy_sets(q) for q in Q]
-    visited = _policy_visits(graph, action)
-    open_ = [v & ~g.all(axis=1) for v, g in zip(visited, greedy, strict=True)]
+def _decided(greedy: np.ndarray, top: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Eq. (2) at each row: a greedy action's sum in ``top`` beats every other's in ``rest``."""
+    best = np.where(greedy, top, -np.inf).max(axis=1)
+    other = np.where(~greedy, rest, -np.inf).max(axis=1)
+    return best > other + TOL
+
+
+def _credit_of_policy(graph: BeliefGraph, greedy: np.ndarray,
+                      action: np.ndarray) -> tuple[int, CreditWitness]:
+    """``c(pi)`` of the deterministic policy ``action[node]`` (Def. 2.B).
+
+    ``G^pi_n(h, a) = G^pi_{n-1}(h, a) + gamma^(n-1) E[r_{t+n-1} | h, a, pi]`` at the visited
+    histories ``h`` where some action is not greedy, for ``n = 1, 2, ...`` until Eq. (2)
+    holds at each: the law of the node ``n - 1`` steps after ``(h, a)`` (a few nodes, merged
+    by node) is pushed one step per ``n``. The witness is the first history, by step and
+    node, of the largest ``c(h; pi)``."""
+    T, gamma, A, N = (graph.model.horizon, graph.model.gamma, graph.model.num_actions,
+                      graph.num_nodes)
+    sources = np.flatnonzero(_policy_visits(graph, action) & ~greedy.all(axis=1))
+    options = greedy[sources]
+    last = T - graph.step_of(sources) + 1  # the largest n of each: G_n is its Q^pi
+    G = graph.rewards[sources]
+    alive = ~_decided(options, G, G) & (last > 1)
     best, where = 1, None
-    G_prev = [np.zeros_like(r) for r in graph.rewards]  # G_0
-    for n in range(1, T + 1):
-        if not any(o.any() for o in open_):  # every visited history is decided
+    kids = graph.children(sources)
+    s, a, o = np.nonzero(kids >= 0)
+    flow, node = s * A + a, kids[s, a, o]  # the law after (h, a): flow h * A + a, node, mass
+    mass = gamma * graph.law[graph.belief[sources[s]], a, o]
+    for n in range(2, T + 1):
+        if not alive.any():
             break
-        G = []
-        for t in range(1, T + 1):
-            if n > T - t + 1:
-                G.append(G_prev[t - 1])
-                continue
-            g = graph.rewards[t - 1].copy()
-            if n > 1:
-                kids = graph.children[t - 1]
-                nxt = G_prev[t][np.arange(len(action[t]))[:, None], action[t][:, None]][:, 0]
-                v = np.where(kids >= 0, nxt[np.maximum(kids, 0)], 0.0)
-                g += gamma * np.einsum("bao,bao->ba", graph.obs_probs[t - 1], v)
-            G.append(g)
-            nodes = np.flatnonzero(open_[t - 1])
-            if len(nodes):
-                gr = greedy[t - 1][nodes]
-                top = np.where(gr, g[nodes], -np.inf).max(axis=1)
-                rest = np.where(~gr, g[nodes], -np.inf).max(axis=1)
-                done = nodes[top > rest + TOL]
-                open_[t - 1][done] = False
-                if len(done) and n > best:
-                    best, where = n, (t, int(done[0]), G_prev[t - 1][done[0]], g[done[0]])
-        G_prev = G
+        keep = alive[flow // A]
+        flow, node, mass = flow[keep], node[keep], mass[keep]
+        act = action[node]
+        before = G
+        G = G + np.bincount(flow, mass * graph.rewards[node, act],
+                            minlength=G.size).reshape(G.shape)
+        rows = np.flatnonzero(alive)
+        done = rows[_decided(options[rows], G[rows], G[rows])]
+        alive[done] = False
+        alive[last <= n] = False
+        if len(done) and n > best:
+            best, where = n, (int(sources[done[0]]), before[done[0]], G[done[0]])
+        kids = graph.children(node, act)
+        e, o = np.nonzero(kids >= 0)
+        key, inverse = np.unique(flow[e] * N + kids[e, o], return_inverse=True)
+        mass = np.bincount(inverse, gamma * mass[e] * graph.law[graph.belief[node[e]], act[e], o],
+                           minlength=len(key))
+        flow, node = key // N, key % N
     if where is None:
-        t, node = 1, 0
-        witness = CreditWitness(graph.history(1, 0), 1, tuple(
-            int(a) for a in np.flatnonzero(greedy[0][0])), {1: graph.rewards[0][0]}, graph.model)
+        witness = CreditWitness(graph.history(0), 1, tuple(
+            int(a) for a in np.flatnonzero(greedy[0])), {1: graph.rewards[0]}, graph.model)
         return 1, witness
-    t, node, g0, g1 = where
+    h, g0, g1 = where
     rows = {best - 1: g0, best: g1} if best > 1 else {best: g1}
-    witness = CreditWitness(graph.history(t, node), best,
-                            tuple(int(a) for a in np.flatnonzero(greedy[t - 1][node])), rows,
-                            graph.model)
+    witness = CreditWitness(graph.history(h), best,
+                            tuple(int(a) for a in np.flatnonzero(greedy[h])), rows, graph.model)
     return best, witness
 
 
-def _credit_lower_bound(graph: BeliefGraph, Q: list[np.ndarray]) -> int:
-    """The bound of :func:`memrl_core.lengths.exact.credit_lower_bound` on the belief graph."""
-    T, gamma = graph.model.horizon, graph.model.gamma
-    greedy = [greedy_sets(q) for q in Q]
-    always = [np.zeros(len(x), dtype=bool) for x in graph.last_obs]
-    always[0][:] = True
+def _continuations(graph: BeliefGraph, greedy: np.ndarray,
+                   sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes reached from ``sources`` by any first action and greedy actions after,
+    ascending, and the actions needed at each (all at a source, the greedy ones elsewhere)."""
+    steps = graph.step_of(sources)
+    parts, frontier = [], np.zeros(0, dtype=np.int64)
+    for t in range(int(steps.min()), graph.model.horizon + 1):
+        here = np.union1d(frontier, sources[steps == t])
+        parts.append(here)
+        allowed = greedy[here] | np.isin(here, sources)[:, None]
+        kids = graph.children(here)
+        frontier = np.unique(kids[allowed[:, :, None] & (kids >= 0)])
+    region = np.concatenate(parts)
+    return region, greedy[region] | np.isin(region, sources)[:, None]
+
+
+def _credit_lower_bound(graph: BeliefGraph, greedy: np.ndarray) -> int:
+    """The bound of :func:`memrl_core.lengths.exact.credit_lower_bound` on the belief graph:
+    ``Gmax_n`` / ``Gmin_n`` at the histories every optimal policy visits.
+
+    ``n = 1`` needs the rewards alone. The histories still undecided then need the DP
+    ``Gmax_n(u, a) = r(u, a) + gamma sum_o P(o | u, a) max_{a' in A*} Gmax_{n-1}(u', a')``
+    only on the nodes their optimal continuations reach (:func:`_continuations`); each sweep
+    updates, in one numpy pass over their edges, the nodes of the steps from the earliest
+    undecided history up to ``T - n + 1`` (later steps keep their full sums)."""
+    T, gamma, A = graph.model.horizon, graph.model.gamma, graph.model.num_actions
+    always = np.zeros(graph.num_nodes, dtype=bool)
+    always[graph.level(1)] = True
     for t in range(1, T):
-        unique = always[t - 1] & (greedy[t - 1].sum(axis=1) == 1)
-        nodes = np.flatnonzero(unique)
-        kids = graph.children[t - 1][nodes, greedy[t - 1][nodes].argmax(axis=1)]
-        always[t][kids[kids >= 0]] = True
-    open_ = [a & ~g.all(axis=1) for a, g in zip(always, greedy, strict=True)]
+        nodes = graph.level(t)
+        nodes = nodes[always[nodes] & (greedy[nodes].sum(axis=1) == 1)]
+        kids = graph.children(nodes, greedy[nodes].argmax(axis=1))
+        always[kids[kids >= 0]] = True
+    sources = np.flatnonzero(always & ~greedy.all(axis=1))
+    last = T - graph.step_of(sources) + 1
+    r = graph.rewards[sources]
+    undecided = ~_decided(greedy[sources], r, r) & (last > 1)
+    sources, last = sources[undecided], last[undecided]
+    if not len(sources):
+        return 1
+    region, allowed = _continuations(graph, greedy, sources)
+    kids = graph.children(region)
+    row, act, o = np.nonzero(allowed[:, :, None] & (kids >= 0))
+    child = np.searchsorted(region, kids[row, act, o])
+    p = gamma * graph.law[graph.belief[region[row]], act, o]
+    steps = graph.step_of(region)
+    hi, lo = graph.rewards[region], graph.rewards[region]
+    g_region = greedy[region]
+    at = np.searchsorted(region, sources)
+    src_steps = graph.step_of(sources)
+    alive = np.ones(len(sources), dtype=bool)
     bound = 1
-    hi_prev = [np.zeros_like(r) for r in graph.rewards]
-    lo_prev = [np.zeros_like(r) for r in graph.rewards]
-    for n in range(1, T + 1):
-        if not any(o.any() for o in open_):
+    for n in range(2, T + 1):
+        if not alive.any():
             break
-        hi, lo = [], []
-        for t in range(1, T + 1):
-            if n > T - t + 1:
-                hi.append(hi_prev[t - 1])
-                lo.append(lo_prev[t - 1])
-                continue
-            gh = graph.rewards[t - 1].copy()
-            gl = gh.copy()
-            if n > 1:
-                kids = np.maximum(graph.children[t - 1], 0)
-                ok = graph.children[t - 1] >= 0
-                vh = np.where(greedy[t], hi_prev[t], -np.inf).max(axis=1)[kids]
-                vl = np.where(greedy[t], lo_prev[t], np.inf).min(axis=1)[kids]
-                po = graph.obs_probs[t - 1]
-                gh += gamma * np.einsum("bao,bao->ba", po, np.where(ok, vh, 0.0))
-                gl += gamma * np.einsum("bao,bao->ba", po, np.where(ok, vl, 0.0))
-            hi.append(gh)
-            lo.append(gl)
-            nodes = np.flatnonzero(open_[t - 1])
-            if len(nodes):
-                gr = greedy[t - 1][nodes]
-                top = np.where(gr, gh[nodes], -np.inf).max(axis=1)
-                rest = np.where(~gr, gl[nodes], -np.inf).max(axis=1)
-                done = nodes[top > rest + TOL]
-                open_[t - 1][done] = False
-                if len(done):
-                    bound = max(bound, n)
-        hi_prev, lo_prev = hi, lo
+        r0 = np.searchsorted(steps, src_steps[alive].min())
+        r1 = np.searchsorted(steps, T - n + 1, side="right")
+        e0, e1 = np.searchsorted(row, [r0, r1])
+        vh = np.where(g_region, hi, -np.inf).max(axis=1)[child[e0:e1]]
+        vl = np.where(g_region, lo, np.inf).min(axis=1)[child[e0:e1]]
+        flat = (row[e0:e1] - r0) * A + act[e0:e1]
+        size = (r1 - r0) * A
+        hi[r0:r1] = graph.rewards[region[r0:r1]] + np.bincount(
+            flat, p[e0:e1] * vh, minlength=size).reshape(-1, A)
+        lo[r0:r1] = graph.rewards[region[r0:r1]] + np.bincount(
+            flat, p[e0:e1] * vl, minlength=size).reshape(-1, A)
+        rows = np.flatnonzero(alive)
+        done = rows[_decided(greedy[sources[rows]], hi[at[rows]], lo[at[rows]])]
+        if len(done):
+            bound = n
+        alive[done] = False
+        alive[last <= n] = False
     return bound
+
+
+def _tie_points(graph: BeliefGraph, greedy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The choice points of the deterministic optimal policies: one per ``(t, b_t)`` (beliefs
+    equal to 9 digits, :func:`memrl_core.lengths.ties.sparse_belief_key`), numbered by step
+    and first node, the point of each node, and the options of each point (shape
+    ``(P, A)``, padded with -1): its greedy actions, one per class of equivalent ones
+    (:func:`memrl_core.lengths.ties.equivalent_on`)."""
+    model, T, A = graph.model, graph.model.horizon, graph.model.num_actions
+    keys: dict[tuple, int] = {}
+    tie_key = np.array([keys.setdefault(sparse_belief_key(0, dict(zip(
+        graph.states[b][graph.probs[b] > 0].tolist(), graph.probs[b][graph.probs[b] > 0].tolist(),
+        strict=True)))[1], len(keys)) for b in range(len(graph.states))], dtype=np.int64)
+    point = np.empty(graph.num_nodes, dtype=np.int64)
+    firsts, count = [], 0
+    for t in range(1, T + 1):
+        nodes = graph.level(t)
+        _, first, inverse = np.unique(tie_key[graph.belief[nodes]], return_index=True,
+                                      return_inverse=True)
+        rank = np.empty(len(first), dtype=np.int64)
+        rank[np.argsort(first)] = np.arange(len(first))
+        point[nodes] = count + rank[inverse]
+        firsts.append(nodes[np.sort(first)])
+        count += len(first)
+    first_node = np.concatenate(firsts)
+    options = greedy[first_node]
+    reps = np.where(options, np.arange(A), A)
+    reps.sort(axis=1)
+    reps[reps == A] = -1
+    tied = np.flatnonzero(options.sum(axis=1) > 1)
+    if len(tied):
+        nodes = first_node[tied]
+        steps = graph.step_of(nodes)
+        b = graph.belief[nodes]
+        support = np.where(graph.probs[b] > TOL, graph.states[b], -1)
+        table = model.reward_table[(steps - 1)[:, None], np.maximum(support, 0)]
+        table = np.where(support[:, :, None] >= 0, table, 0.0).reshape(len(tied), -1)
+        inputs = np.concatenate([(steps == T)[:, None], options[tied], support,
+                                 table.view(np.int64)], axis=1)
+        _, first, inverse = np.unique(inputs, axis=0, return_index=True, return_inverse=True)
+        rows = np.full((len(first), A), -1)
+        for j, k in enumerate(first.tolist()):  # equivalent_on depends on these inputs alone
+            classes = equivalent_on(model, int(steps[k]), [int(s) for s in support[k] if s >= 0],
+                                    np.flatnonzero(options[tied[k]]).tolist())
+            rows[j, :len(classes)] = classes
+        reps[tied] = rows[inverse.reshape(-1)]
+    return point, reps
 
 
 def task_credit_assignment_length(
@@ -641,7 +862,7 @@ def task_credit_assignment_length(
     max_policies: int = 16,
     seed: int = 0,
     graph: BeliefGraph | None = None,
-    Q: list[np.ndarray] | None = None,
+    Q: np.ndarray | None = None,
 ) -> CreditResult:
     """``c^M`` (Def. 2.B) over deterministic optimal policies whose tie-breaks are functions of
     ``(t, b_t)`` (all of them when there are at most ``max_policies``, else the lowest-index
@@ -650,40 +871,19 @@ def task_credit_assignment_length(
     check_int("max_policies", max_policies, 1)
     graph = belief_graph(model) if graph is None else graph
     Q = optimal_q(graph) if Q is None else Q
-    greedy = [greedy_sets(q) for q in Q]
-    keys = [[sparse_belief_key(t, b) for b in level]
-            for t, level in enumerate(graph.beliefs, start=1)]
-    points: dict[tuple, list[int]] = {}
-    classes: dict[tuple, list[int]] = {}  # equivalent_on depends on these inputs alone
-    for t, level in enumerate(keys, start=1):
-        rows, cols = np.nonzero(greedy[t - 1])
-        options = [x.tolist() for x in np.split(cols, np.flatnonzero(np.diff(rows)) + 1)]
-        table = model.reward_table[t - 1].tolist()
-        for i, key in enumerate(level):
-            if key in points:
-                continue
-            if len(options[i]) < 2:
-                points[key] = options[i]
-                continue
-            support = tuple(s for s, p in graph.beliefs[t - 1][i].items() if p > TOL)
-            inputs = (t == model.horizon, support, tuple(options[i]),
-                      tuple(table[s][a] for s in support for a in options[i]))
-            if inputs not in classes:
-                classes[inputs] = equivalent_on(model, t, list(support), options[i])
-            points[key] = classes[inputs]
-    ties = {k: v for k, v in points.items() if len(v) > 1}
-    order = list(ties)
-    total = int(np.prod([len(ties[k]) for k in order], dtype=object)) if order else 1
-    combos = tie_breaks(ties, order, total, max_policies, seed)
-    lower = _credit_lower_bound(graph, Q)
+    greedy = greedy_sets(Q)
+    point, reps = _tie_points(graph, greedy)
+    sizes = (reps >= 0).sum(axis=1)
+    ties = np.flatnonzero(sizes > 1)
+    total = tie_count(sizes[ties].tolist(), max_policies)
+    lower = _credit_lower_bound(graph, greedy)
     best = None
     searched = 0
-    for combo in combos:
+    choice = np.zeros(len(reps), dtype=np.int64)
+    for picks in tie_breaks(sizes[ties], total, max_policies, seed):
         searched += 1
-        chosen = dict(zip(order, combo, strict=True))
-        action = [np.array([chosen.get(k, points[k][0]) for k in level], dtype=np.int64)
-                  for level in keys]
-        c, witness = _credit_of_policy(graph, Q, action)
+        choice[ties] = picks
+        c, witness = _credit_of_policy(graph, greedy, reps[point, choice[point]])
         if best is None or c < best[0]:
             best = (c, witness)
         if c == lower:  # no optimal policy can do better
@@ -720,11 +920,13 @@ def analyze_scalable(
     graph = belief_graph(model, max_nodes)
     Q = optimal_q(graph)
     T = model.horizon
-    greedy = [greedy_sets(q) for q in Q]
+    greedy = greedy_sets(Q)
     t_obs = T if include_final_observation else T - 1
-    searched = {"reward": _Quantity(graph.rewards, _differ, T),
-                "transition": _Quantity(graph.obs_probs, _differ, t_obs),
-                "value": _Quantity(Q, _differ, T), "policy": _Quantity(greedy, _disjoint, T)}
+    searched = {
+        "reward": _Quantity(lambda nodes: graph.rewards[nodes], _differ, T),
+        "transition": _Quantity(lambda nodes: graph.law[graph.belief[nodes]], _differ, t_obs),
+        "value": _Quantity(lambda nodes: Q[nodes], _differ, T),
+        "policy": _Quantity(lambda nodes: greedy[nodes], _disjoint, T)}
     _search_pairs(graph, list(searched.values()), max_pairs)
     reward = _memory_result(graph, searched["reward"], "expected reward", True)
     transition = _memory_result(graph, searched["transition"], "next-observation law", True)
@@ -732,7 +934,7 @@ def analyze_scalable(
     pairs = _memory_result(graph, searched["policy"], "greedy action set A*", False)
     policy = _policy_memory(graph, pairs, greedy, max_classes)
     credit = task_credit_assignment_length(model, max_policies=max_policies, graph=graph, Q=Q)
-    optimal_return = float(graph.roots_prob @ Q[0].max(axis=1))
+    optimal_return = float(graph.roots_prob @ Q[graph.level(1)].max(axis=1))
     details = {"reward_memory": reward, "transition_memory": transition,
                "policy_memory": policy, "value_memory": value, "credit_assignment": credit}
     return LengthReport(reward.length, transition.length, max(reward.length, transition.length),

@@ -6,14 +6,14 @@ calculators (:mod:`memrl_core.lengths.exact` and :mod:`memrl_core.lengths.scalab
 * :func:`same_values` and :func:`differing_action` compare rows of values;
 * :func:`greedy_sets`: the greedy actions ``A*`` of each row of ``Q``;
 * :func:`belief_key` (or :func:`sparse_belief_key`), :func:`equivalent_actions` and
-  :func:`tie_breaks` enumerate the
+  :func:`tie_breaks` (with :func:`tie_count`) enumerate the
   deterministic optimal policies: one per way of breaking the ties of ``A*`` by ``(t, b_t)``.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
@@ -81,16 +81,28 @@ def equivalent_on(model: TabularPOMDP, t: int, support: list[int], actions) -> l
     return reps
 
 
-def tie_breaks(ties: dict[tuple, list[int]], order: list[tuple], total: int, max_policies: int,
-               seed: int) -> Iterator[tuple[int, ...]]:
-    """Choices at the tie points ``order``: all ``total`` combinations if at most
-    ``max_policies``, else the lowest-index one followed by random ones drawn with ``seed``."""
+def tie_count(sizes: Sequence[int], cap: int) -> int:
+    """The number of tie-breaks, ``prod(sizes)``, or ``cap + 1`` once it exceeds ``cap``
+    (the product of a large graph's choices is a number with millions of digits)."""
+    total = 1
+    for size in sizes:
+        total *= int(size)
+        if total > cap:
+            return cap + 1
+    return total
+
+
+def tie_breaks(sizes: Sequence[int], total: int, max_policies: int, seed: int,
+               ) -> Iterator[np.ndarray]:
+    """Choices at tie points with ``sizes[k]`` options each, as the index chosen at each
+    point: all ``total`` combinations if at most ``max_policies``, else the lowest-index one
+    followed by random ones drawn with ``seed``."""
+    sizes = np.asarray(sizes, dtype=np.int64)
     if total <= max_policies:
-        yield from itertools.product(*(ties[k] for k in order))
+        for combo in itertools.product(*(range(int(s)) for s in sizes)):
+            yield np.array(combo, dtype=np.int64)
         return
-    yield tuple(ties[k][0] for k in order)
+    yield np.zeros(len(sizes), dtype=np.int64)
     rng = np.random.default_rng(seed)
-    sizes = np.array([len(ties[k]) for k in order])
     for _ in range(max_policies - 1):
-        picks = (rng.random(len(order)) * sizes).astype(np.int64)
-        yield tuple(ties[k][p] for k, p in zip(order, picks.tolist(), strict=True))
+        yield (rng.random(len(sizes)) * sizes).astype(np.int64)
