@@ -522,11 +522,13 @@ def optimal_policies(
     tree = history_tree(model, max_histories)
     greedy = greedy_sets(_evaluate(tree, None))
     keys = [belief_key(int(t), b) for t, b in zip(tree.times, tree.beliefs, strict=True)]
-    points: dict[tuple, list[int]] = {}
+    first: dict[tuple, int] = {}
     for i, key in enumerate(keys):
-        if key not in points:
-            points[key] = equivalent_actions(model, key[0], tree.beliefs[i],
-                                             np.flatnonzero(greedy[i]))
+        first.setdefault(key, i)
+    rows = np.array(list(first.values()))
+    supports = np.where(tree.beliefs[rows] > TOL, np.arange(model.num_states), -1)
+    kept = equivalent_actions(model, tree.times[rows], supports, greedy[rows])
+    points = {key: np.flatnonzero(row).tolist() for key, row in zip(first, kept, strict=True)}
     ties = {k: v for k, v in points.items() if len(v) > 1}
     order = list(ties)
     sizes = [len(ties[k]) for k in order]

@@ -247,11 +247,12 @@ class TabularPOMDP:
         return tuple(rows)
 
     @cached_property
-    def successor_signatures(self) -> tuple[tuple[tuple, ...], ...]:
-        """``[s][a]``: the successors of ``(s, a)`` with their probabilities to 12 digits,
-        hashable, so two actions' transitions from ``s`` compare exactly."""
-        return tuple(tuple((tuple(nxt.tolist()), tuple(np.round(p, 12).tolist()))
-                           for nxt, p in row) for row in self.successors)
+    def same_successors(self) -> np.ndarray:
+        """``[s, a, a']``: whether ``a`` and ``a'`` lead from ``s`` to the same successors
+        with the same probabilities (to 12 digits), shape ``(S, A, A)``."""
+        rows = [[(tuple(nxt.tolist()), tuple(np.round(p, 12).tolist())) for nxt, p in row]
+                for row in self.successors]
+        return np.array([[[x == y for y in row] for x in row] for row in rows], dtype=bool)
 
     def describe_history(self, history: History) -> str:
         """``h`` with this model's observation and action names."""

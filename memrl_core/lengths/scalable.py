@@ -78,7 +78,7 @@ from memrl_core.lengths.ties import (
     TOL,
     VALUE_TOL,
     differing_action,
-    equivalent_on,
+    equivalent_actions,
     greedy_sets,
     sparse_belief_key,
     tie_breaks,
@@ -127,11 +127,16 @@ class BeliefGraph:
         ``(actions[i], o)``, shape ``(n, Ob)``; -1 where ``P(o | b, a) <= TOL`` or ``t = T``."""
         b = self.belief[nodes]
         nxt = self.successor[b] if actions is None else self.successor[b, actions]
-        t = self.step_of(nodes).reshape((-1,) + (1,) * (nxt.ndim - 1))
-        ok = (nxt >= 0) & (t < self.model.horizon)
         out = np.full(nxt.shape, -1, dtype=np.int64)
+        if not len(nodes):
+            return out
+        step = self.step_of(nodes)
+        t = step.reshape((-1,) + (1,) * (nxt.ndim - 1))
+        ok = (nxt >= 0) & (t < self.model.horizon)
         key = (np.broadcast_to(t, nxt.shape)[ok]) * len(self.obs) + nxt[ok]
-        out[ok] = self.key_nodes[np.searchsorted(self.keys, key)]
+        lo = self.offsets[step.min()]  # the keys of steps min + 1 .. max + 1
+        hi = self.offsets[min(step.max() + 1, self.model.horizon)]
+        out[ok] = self.key_nodes[lo + np.searchsorted(self.keys[lo:hi], key)]
         return out
 
     def history(self, node: int) -> History:
@@ -328,7 +333,7 @@ def optimal_q(graph: BeliefGraph) -> np.ndarray:
 # --------------------------------------------------------------------------- pair search
 def _differ(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Pairs whose rows differ (the reward, transition and value tests)."""
-    return (np.abs(x - y) > VALUE_TOL).reshape(len(x), -1).any(axis=1)
+    return (np.abs(x - y) > VALUE_TOL).any(axis=tuple(range(1, x.ndim)))
 
 
 def _disjoint(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -396,12 +401,15 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
         parent = np.full(len(U), -1, dtype=np.int64)
         for t in range(t0, T + 1):
             key, first = np.unique(U * N + V, return_index=True)
-            new = ~np.isin(key, seen[t - 1], assume_unique=True)
-            first = first[new]
+            if len(seen[t - 1]):
+                new = ~np.isin(key, seen[t - 1], assume_unique=True)
+                key, first = key[new], first[new]
+                seen[t - 1] = np.union1d(seen[t - 1], key)
+            else:
+                seen[t - 1] = key
             U, V, parent = U[first], V[first], parent[first]
             if not len(U):
                 break
-            seen[t - 1] = np.union1d(seen[t - 1], key[new])
             stored += len(U)
             if stored > max_pairs:
                 raise ModelTooLargeError(
@@ -411,21 +419,37 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             diagonal.U.append(U)
             diagonal.V.append(V)
             diagonal.parent.append(parent)
-            n = t - t0 + 1
-            for q in quantities:
-                if t <= q.t_max and n > q.n:
-                    bad = np.flatnonzero(q.clash(q.rows(U), q.rows(V)))
-                    if len(bad):
-                        q.n, q.where = n, (diagonal, t, int(bad[0]))
             if t == T:
                 break
-            ku = graph.children(U).reshape(len(U), -1)
-            kv = graph.children(V).reshape(len(V), -1)
+            kids = graph.children(np.concatenate([U, V])).reshape(2, len(U), -1)
+            ku, kv = kids
             step, idx = np.nonzero(((ku >= 0) & (kv >= 0) & (ku != kv)).T)  # by (a, o), pair
             if not len(idx):
                 break
             u, v = ku[idx, step], kv[idx, step]
             U, V, parent = np.minimum(u, v), np.maximum(u, v), idx * ku.shape[1] + step
+        if diagonal.U:
+            _longest_clashes(diagonal, quantities)
+
+
+def _longest_clashes(diagonal: _Diagonal, quantities: list[_Quantity]) -> None:
+    """Record in each quantity the last step of ``diagonal`` (the longest shared suffix)
+    where two of its pairs clash, and the first such pair, if longer than the quantity's
+    best: one test over all the pairs of the diagonal."""
+    U, V = np.concatenate(diagonal.U), np.concatenate(diagonal.V)
+    step = np.repeat(np.arange(diagonal.t0, diagonal.t0 + len(diagonal.U)),
+                     [len(x) for x in diagonal.U])
+    starts = np.concatenate([[0], np.cumsum([len(x) for x in diagonal.U])])
+    for q in quantities:
+        m = np.searchsorted(step, q.t_max, side="right")  # the pairs of steps <= t_max
+        bad = np.flatnonzero(q.clash(q.rows(U[:m]), q.rows(V[:m])))
+        if len(bad):
+            k = int(bad[-1])
+            t = int(step[k])
+            n = t - diagonal.t0 + 1
+            if n > q.n:
+                k = int(bad[np.searchsorted(step[bad], t)])
+                q.n, q.where = n, (diagonal, t, k - int(starts[t - diagonal.t0]))
 
 
 def _pair_histories(graph: BeliefGraph, where: tuple[_Diagonal, int, int],
@@ -479,8 +503,12 @@ def _helly(greedy: np.ndarray) -> bool:
     two, has an action common to all (then the pair test is the class test). Always true for
     ``A <= 2`` or nested sets; checked by a search over pairwise-meeting families (``False``
     when the search is longer than ``HELLY_STEPS``)."""
-    rows = np.unique(np.packbits(greedy, axis=1, bitorder="little"), axis=0)
-    masks = sorted(int.from_bytes(row.tobytes(), "little") for row in rows)
+    packed = np.packbits(greedy, axis=1, bitorder="little")  # action a is bit a
+    words = np.zeros((len(packed), -(-packed.shape[1] // 8) * 8), dtype=np.uint8)
+    words[:, :packed.shape[1]] = packed
+    codes = words.view("<u8")  # each row as 64-bit words, the first the lowest
+    rows = np.unique(codes[:, 0])[:, None] if codes.shape[1] == 1 else np.unique(codes, axis=0)
+    masks = sorted(sum(int(w) << (64 * i) for i, w in enumerate(row)) for row in rows)
     steps = 0
 
     def extend(start: int, common: int, chosen: list[int]) -> bool:
@@ -517,6 +545,15 @@ class _Classes:
         return self.members[self.starts[i]:self.starts[i + 1]]
 
 
+def _first_rows(rows: np.ndarray) -> np.ndarray:
+    """Whether each row of ``rows`` is the first of those equal to it."""
+    order = np.lexsort(rows.T[::-1])  # stable: equal rows keep their order
+    ordered = rows[order]
+    first = np.ones(len(rows), dtype=bool)
+    first[order[1:]] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    return first
+
+
 def _images(graph: BeliefGraph, classes: _Classes) -> _Classes:
     """The classes one step longer: the image of each class under each ``(a, o)``, in the
     order (class, ``a``, ``o``), keeping those of two nodes or more (a class of one node
@@ -527,18 +564,16 @@ def _images(graph: BeliefGraph, classes: _Classes) -> _Classes:
     m, ao = np.nonzero(kids >= 0)
     key = np.unique((owner[m] * AO + ao) * N + kids[m, ao])
     combo, child = key // N, key % N
-    groups, first, size = np.unique(combo, return_index=True, return_counts=True)
+    first = np.flatnonzero(np.r_[True, combo[1:] != combo[:-1]])
+    size = np.diff(np.r_[first, len(combo)])
     keep = size >= 2
     for s in np.unique(size[keep]):
         same = np.flatnonzero(keep & (size == s))
-        _, unique_rows = np.unique(child[first[same][:, None] + np.arange(s)], axis=0,
-                                   return_index=True)
-        keep[same] = False
-        keep[same[unique_rows]] = True
+        keep[same] = _first_rows(child[first[same][:, None] + np.arange(s)])
     kept = np.flatnonzero(keep)
     members = child[np.repeat(keep, size)]
     starts = np.concatenate([[0], np.cumsum(size[kept])])
-    return _Classes(members, starts, groups[kept] // AO, groups[kept] % AO)
+    return _Classes(members, starts, combo[first[kept]] // AO, combo[first[kept]] % AO)
 
 
 def _start_classes(graph: BeliefGraph, t0: int) -> _Classes:
@@ -812,48 +847,31 @@ def _credit_lower_bound(graph: BeliefGraph, greedy: np.ndarray) -> int:
 def _tie_points(graph: BeliefGraph, greedy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The choice points of the deterministic optimal policies: one per ``(t, b_t)`` (beliefs
     equal to 9 digits, :func:`memrl_core.lengths.ties.sparse_belief_key`), numbered by step
-    and first node, the point of each node, and the options of each point (shape
-    ``(P, A)``, padded with -1): its greedy actions, one per class of equivalent ones
-    (:func:`memrl_core.lengths.ties.equivalent_on`)."""
-    model, T, A = graph.model, graph.model.horizon, graph.model.num_actions
+    and first node; returns the point of each node and the options of each point (shape
+    ``(P, A)``, ascending, padded with -1): its greedy actions, one per class of equivalent
+    ones (:func:`memrl_core.lengths.ties.equivalent_actions`)."""
     keys: dict[tuple, int] = {}
     tie_key = np.array([keys.setdefault(sparse_belief_key(0, dict(zip(
         graph.states[b][graph.probs[b] > 0].tolist(), graph.probs[b][graph.probs[b] > 0].tolist(),
         strict=True)))[1], len(keys)) for b in range(len(graph.states))], dtype=np.int64)
     point = np.empty(graph.num_nodes, dtype=np.int64)
     firsts, count = [], 0
-    for t in range(1, T + 1):
+    for t in range(1, graph.model.horizon + 1):
         nodes = graph.level(t)
         _, first, inverse = np.unique(tie_key[graph.belief[nodes]], return_index=True,
                                       return_inverse=True)
         rank = np.empty(len(first), dtype=np.int64)
         rank[np.argsort(first)] = np.arange(len(first))
-        point[nodes] = count + rank[inverse]
+        point[nodes] = count + rank[inverse.reshape(-1)]
         firsts.append(nodes[np.sort(first)])
         count += len(first)
-    first_node = np.concatenate(firsts)
-    options = greedy[first_node]
-    reps = np.where(options, np.arange(A), A)
-    reps.sort(axis=1)
-    reps[reps == A] = -1
-    tied = np.flatnonzero(options.sum(axis=1) > 1)
-    if len(tied):
-        nodes = first_node[tied]
-        steps = graph.step_of(nodes)
-        b = graph.belief[nodes]
-        support = np.where(graph.probs[b] > TOL, graph.states[b], -1)
-        table = model.reward_table[(steps - 1)[:, None], np.maximum(support, 0)]
-        table = np.where(support[:, :, None] >= 0, table, 0.0).reshape(len(tied), -1)
-        inputs = np.concatenate([(steps == T)[:, None], options[tied], support,
-                                 table.view(np.int64)], axis=1)
-        _, first, inverse = np.unique(inputs, axis=0, return_index=True, return_inverse=True)
-        rows = np.full((len(first), A), -1)
-        for j, k in enumerate(first.tolist()):  # equivalent_on depends on these inputs alone
-            classes = equivalent_on(model, int(steps[k]), [int(s) for s in support[k] if s >= 0],
-                                    np.flatnonzero(options[tied[k]]).tolist())
-            rows[j, :len(classes)] = classes
-        reps[tied] = rows[inverse.reshape(-1)]
-    return point, reps
+    nodes = np.concatenate(firsts)
+    b = graph.belief[nodes]
+    support = np.where(graph.probs[b] > TOL, graph.states[b], -1)
+    kept = equivalent_actions(graph.model, graph.step_of(nodes), support, greedy[nodes])
+    A = graph.model.num_actions
+    reps = np.sort(np.where(kept, np.arange(A), A), axis=1)
+    return point, np.where(reps < A, reps, -1)
 
 
 def task_credit_assignment_length(

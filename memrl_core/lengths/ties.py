@@ -51,34 +51,35 @@ def sparse_belief_key(t: int, belief: dict[int, float]) -> tuple:
     return (t, tuple((s, p) for s, p in rounded if p != 0))
 
 
-def equivalent_actions(model: TabularPOMDP, t: int, belief: np.ndarray, actions) -> list[int]:
-    """One representative per class of ``actions`` that are indistinguishable from belief
-    ``b_t``: equal expected reward (within ``TOL``) and, for ``t < T``, the same successors
-    with the same probabilities (to 12 digits) from every state of its support."""
-    return equivalent_on(model, t, np.flatnonzero(belief > TOL).tolist(), actions)
+def equivalent_actions(model: TabularPOMDP, steps: np.ndarray, supports: np.ndarray,
+                       options: np.ndarray) -> np.ndarray:
+    """One representative per class of indistinguishable actions, at many points at once.
 
-
-def equivalent_on(model: TabularPOMDP, t: int, support: list[int], actions) -> list[int]:
-    """:func:`equivalent_actions` for a belief given by its support (the states of
-    probability above ``TOL``)."""
-    actions = [int(a) for a in actions]
-    if len(actions) < 2:
-        return actions
-    rewards = model.reward_table[t - 1]
-    rows = model.successor_signatures
-    reps: list[int] = []
-    for a in actions:
-        same = False
-        for r in reps:
-            rew = all(abs(rewards[s, a] - rewards[s, r]) <= TOL + 1e-5 * abs(rewards[s, r])
-                      for s in support)
-            trans = t == model.horizon or all(rows[s][a] == rows[s][r] for s in support)
-            if rew and trans:
-                same = True
-                break
-        if not same:
-            reps.append(a)
-    return reps
+    Point ``i`` is a belief at step ``steps[i]`` whose support (the states of probability
+    above ``TOL``) is ``supports[i]``, padded with -1 (shape ``(P, W)``), with the candidate
+    actions ``options[i]`` (boolean, shape ``(P, A)``). Two actions are indistinguishable
+    there when they have the same expected reward (within ``TOL``, and ``1e-5`` relatively)
+    and, for ``t < T``, the same successors with the same probabilities (to 12 digits,
+    :attr:`~memrl_core.lengths.model.TabularPOMDP.same_successors`) from every state of the
+    support. Scanning the actions in order, each is kept unless it is indistinguishable from
+    one kept before; returns the kept ones, boolean ``(P, A)``."""
+    steps = np.asarray(steps, dtype=np.int64)
+    supports = np.asarray(supports, dtype=np.int64).reshape(len(steps), -1)
+    options = np.asarray(options, dtype=bool)
+    states = np.maximum(supports, 0)
+    outside = supports < 0
+    rewards = model.reward_table[(steps - 1)[:, None], states]  # (P, W, A)
+    last = (steps == model.horizon)[:, None]
+    keep = np.zeros_like(options)
+    for a in range(options.shape[1]):
+        kept = options[:, a].copy()
+        for r in range(a):
+            rew = (np.abs(rewards[..., a] - rewards[..., r])
+                   <= TOL + 1e-5 * np.abs(rewards[..., r]))
+            alike = ((rew & (last | model.same_successors[states, a, r])) | outside).all(axis=1)
+            kept &= ~(keep[:, r] & alike)
+        keep[:, a] = kept
+    return keep
 
 
 def tie_count(sizes: Sequence[int], cap: int) -> int:
