@@ -109,6 +109,9 @@ class BeliefGraph:
     roots_prob: np.ndarray  # P(o_1) of each node of step 1
     keys: np.ndarray  # (N,): (t - 1) * K + belief, sorted, to find a belief's node at t
     key_nodes: np.ndarray  # (N,): the node of each key
+    edge_start: np.ndarray  # (K + 1,): the edges of belief b are edge_start[b] .. [b + 1] - 1
+    edge_code: np.ndarray  # (E,): a * Ob + o of each edge (ascending per belief)
+    edge_to: np.ndarray  # (E,): the belief it leads to
 
     @property
     def num_nodes(self) -> int:
@@ -138,6 +141,20 @@ class BeliefGraph:
         hi = self.offsets[min(step.max() + 1, self.model.horizon)]
         out[ok] = self.key_nodes[lo + np.searchsorted(self.keys[lo:hi], key)]
         return out
+
+    def locate(self, t: int, beliefs: np.ndarray) -> np.ndarray:
+        """The nodes of step ``t`` that hold ``beliefs`` (each must be one of them)."""
+        lo, hi = self.offsets[t - 1], self.offsets[t]
+        return self.key_nodes[lo + np.searchsorted(self.keys[lo:hi],
+                                                   (t - 1) * len(self.obs) + beliefs)]
+
+    def edges(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The edges ``(a, o)`` of positive probability of each of ``beliefs``, ordered by
+        belief then ``a * Ob + o``: ``(index into beliefs, a * Ob + o, belief reached)``."""
+        first, count = self.edge_start[beliefs], np.diff(self.edge_start)[beliefs]
+        row = np.repeat(np.arange(len(beliefs)), count)
+        edge = np.repeat(first - np.cumsum(count) + count, count) + np.arange(len(row))
+        return row, self.edge_code[edge], self.edge_to[edge]
 
     def history(self, node: int) -> History:
         """A representative history ``h_{1:t}`` of ``node``."""
@@ -309,11 +326,14 @@ def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph
     keys = np.concatenate([(t - 1) * K + np.sort(x) for t, x in enumerate(levels, start=1)])
     key_nodes = np.concatenate([offsets[t - 1] + np.argsort(x) for t, x in
                                 enumerate(levels, start=1)])
+    source, code = np.nonzero(beliefs.successor.reshape(len(beliefs.law), AO) >= 0)
+    edge_start = np.concatenate([[0], np.cumsum(np.bincount(source, minlength=len(beliefs.law)))])
     return BeliefGraph(model, beliefs.states, beliefs.probs,
                        np.array([o for o, _, _ in beliefs.rows], dtype=np.int64), beliefs.law,
                        beliefs.successor, np.concatenate(levels), offsets,
                        np.concatenate(parents), np.concatenate(rewards), p1[0][p1[0] > TOL],
-                       keys, key_nodes)
+                       keys, key_nodes, edge_start, code,
+                       beliefs.successor.reshape(len(beliefs.law), AO)[source, code])
 
 
 def optimal_q(graph: BeliefGraph) -> np.ndarray:
@@ -380,6 +400,7 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
     ``n <= t_max - t0 + 1``. So each pair is handled once, as in a sweep over all pairs, and
     a task whose memory is long stops after a few diagonals."""
     T, N = graph.model.horizon, graph.num_nodes
+    AO = graph.model.num_actions * graph.model.num_obs
     seen: list[np.ndarray] = [np.zeros(0, dtype=np.int64) for _ in range(T)]
     stored = 0
     for t0 in range(2, T + 1):
@@ -399,8 +420,13 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
         diagonal = _Diagonal(t0, [], [], [])
         U, V = seed[0], seed[1]
         parent = np.full(len(U), -1, dtype=np.int64)
+        rank = np.arange(len(U))  # the order in which the pairs are met
         for t in range(t0, T + 1):
-            key, first = np.unique(U * N + V, return_index=True)
+            key = U * N + V
+            order = np.lexsort((rank, key))  # the first meeting of each pair
+            key = key[order]
+            once = np.r_[True, key[1:] != key[:-1]]
+            key, first = key[once], order[once]
             if len(seen[t - 1]):
                 new = ~np.isin(key, seen[t - 1], assume_unique=True)
                 key, first = key[new], first[new]
@@ -421,13 +447,16 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             diagonal.parent.append(parent)
             if t == T:
                 break
-            kids = graph.children(np.concatenate([U, V])).reshape(2, len(U), -1)
-            ku, kv = kids
-            step, idx = np.nonzero(((ku >= 0) & (kv >= 0) & (ku != kv)).T)  # by (a, o), pair
+            # the same (a, o) from both: the edges of u, looked up in v's successors
+            idx, code, bu = graph.edges(graph.belief[U])
+            bv = graph.successor.reshape(len(graph.successor), -1)[graph.belief[V][idx], code]
+            ok = (bv >= 0) & (bu != bv)
+            idx, code, bu, bv = idx[ok], code[ok], bu[ok], bv[ok]
             if not len(idx):
                 break
-            u, v = ku[idx, step], kv[idx, step]
-            U, V, parent = np.minimum(u, v), np.maximum(u, v), idx * ku.shape[1] + step
+            rank = code * len(U) + idx  # by (a, o), then pair
+            u, v = graph.locate(t + 1, bu), graph.locate(t + 1, bv)
+            U, V, parent = np.minimum(u, v), np.maximum(u, v), idx * AO + code
         if diagonal.U:
             _longest_clashes(diagonal, quantities)
 
@@ -435,21 +464,21 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
 def _longest_clashes(diagonal: _Diagonal, quantities: list[_Quantity]) -> None:
     """Record in each quantity the last step of ``diagonal`` (the longest shared suffix)
     where two of its pairs clash, and the first such pair, if longer than the quantity's
-    best: one test over all the pairs of the diagonal."""
+    best: one test over the pairs of the steps that could beat it."""
+    sizes = [len(x) for x in diagonal.U]
+    starts = np.concatenate([[0], np.cumsum(sizes)])
     U, V = np.concatenate(diagonal.U), np.concatenate(diagonal.V)
-    step = np.repeat(np.arange(diagonal.t0, diagonal.t0 + len(diagonal.U)),
-                     [len(x) for x in diagonal.U])
-    starts = np.concatenate([[0], np.cumsum([len(x) for x in diagonal.U])])
+    step = np.repeat(np.arange(diagonal.t0, diagonal.t0 + len(sizes)), sizes)
     for q in quantities:
-        m = np.searchsorted(step, q.t_max, side="right")  # the pairs of steps <= t_max
-        bad = np.flatnonzero(q.clash(q.rows(U[:m]), q.rows(V[:m])))
+        lo = starts[min(q.n, len(sizes))]  # the steps with n > q.n
+        hi = starts[min(max(q.t_max - diagonal.t0 + 1, 0), len(sizes))]  # ... and t <= t_max
+        if lo >= hi:
+            continue
+        bad = lo + np.flatnonzero(q.clash(q.rows(U[lo:hi]), q.rows(V[lo:hi])))
         if len(bad):
-            k = int(bad[-1])
-            t = int(step[k])
-            n = t - diagonal.t0 + 1
-            if n > q.n:
-                k = int(bad[np.searchsorted(step[bad], t)])
-                q.n, q.where = n, (diagonal, t, k - int(starts[t - diagonal.t0]))
+            t = int(step[bad[-1]])
+            k = int(bad[np.searchsorted(step[bad], t)])  # the first clash of that step
+            q.n, q.where = t - diagonal.t0 + 1, (diagonal, t, k - int(starts[t - diagonal.t0]))
 
 
 def _pair_histories(graph: BeliefGraph, where: tuple[_Diagonal, int, int],
@@ -559,10 +588,10 @@ def _images(graph: BeliefGraph, classes: _Classes) -> _Classes:
     order (class, ``a``, ``o``), keeping those of two nodes or more (a class of one node
     cannot fail) and the first of equal images (equal sets have equal futures)."""
     N, AO = graph.num_nodes, graph.model.num_actions * graph.model.num_obs
-    kids = graph.children(classes.members).reshape(len(classes.members), AO)
-    owner = np.repeat(np.arange(len(classes.parent)), np.diff(classes.starts))
-    m, ao = np.nonzero(kids >= 0)
-    key = np.unique((owner[m] * AO + ao) * N + kids[m, ao])
+    t = int(graph.step_of(classes.members[:1])[0])
+    member, code, to = graph.edges(graph.belief[classes.members])
+    owner = np.repeat(np.arange(len(classes.parent)), np.diff(classes.starts))[member]
+    key = np.unique((owner * AO + code) * N + graph.locate(t + 1, to))
     combo, child = key // N, key % N
     first = np.flatnonzero(np.r_[True, combo[1:] != combo[:-1]])
     size = np.diff(np.r_[first, len(combo)])
