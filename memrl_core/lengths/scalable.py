@@ -54,6 +54,7 @@ Only same-time comparison (``same_time=True``) is supported; the other reading i
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -464,21 +465,25 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
 def _longest_clashes(diagonal: _Diagonal, quantities: list[_Quantity]) -> None:
     """Record in each quantity the last step of ``diagonal`` (the longest shared suffix)
     where two of its pairs clash, and the first such pair, if longer than the quantity's
-    best: one test over the pairs of the steps that could beat it."""
+    best. The steps that could beat it are tested from the last back, in blocks of 1, 2,
+    4, ... steps, so a memory as long as the diagonal costs one block."""
     sizes = [len(x) for x in diagonal.U]
     starts = np.concatenate([[0], np.cumsum(sizes)])
     U, V = np.concatenate(diagonal.U), np.concatenate(diagonal.V)
-    step = np.repeat(np.arange(diagonal.t0, diagonal.t0 + len(sizes)), sizes)
     for q in quantities:
-        lo = starts[min(q.n, len(sizes))]  # the steps with n > q.n
-        hi = starts[min(max(q.t_max - diagonal.t0 + 1, 0), len(sizes))]  # ... and t <= t_max
-        if lo >= hi:
-            continue
-        bad = lo + np.flatnonzero(q.clash(q.rows(U[lo:hi]), q.rows(V[lo:hi])))
-        if len(bad):
-            t = int(step[bad[-1]])
-            k = int(bad[np.searchsorted(step[bad], t)])  # the first clash of that step
-            q.n, q.where = t - diagonal.t0 + 1, (diagonal, t, k - int(starts[t - diagonal.t0]))
+        lo = min(q.n, len(sizes))  # the steps (from 0) with n > q.n
+        hi = min(max(q.t_max - diagonal.t0 + 1, 0), len(sizes))  # ... and t <= t_max
+        block = 1
+        while hi > lo:
+            j = max(lo, hi - block)
+            a, b = starts[j], starts[hi]
+            bad = np.flatnonzero(q.clash(q.rows(U[a:b]), q.rows(V[a:b])))
+            if len(bad):
+                k = j + int(np.searchsorted(starts[j:hi + 1], a + bad[-1], side="right")) - 1
+                first = int(bad[np.searchsorted(bad, starts[k] - a)])
+                q.n, q.where = k + 1, (diagonal, diagonal.t0 + k, a + first - int(starts[k]))
+                break
+            hi, block = j, 2 * block
 
 
 def _pair_histories(graph: BeliefGraph, where: tuple[_Diagonal, int, int],
@@ -873,34 +878,59 @@ def _credit_lower_bound(graph: BeliefGraph, greedy: np.ndarray) -> int:
     return bound
 
 
-def _tie_points(graph: BeliefGraph, greedy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+class _TiePoints:
     """The choice points of the deterministic optimal policies: one per ``(t, b_t)`` (beliefs
     equal to 9 digits, :func:`memrl_core.lengths.ties.sparse_belief_key`), numbered by step
-    and first node; returns the point of each node and the options of each point (shape
-    ``(P, A)``, ascending, padded with -1): its greedy actions, one per class of equivalent
-    ones (:func:`memrl_core.lengths.ties.equivalent_actions`)."""
-    keys: dict[tuple, int] = {}
-    tie_key = np.array([keys.setdefault(sparse_belief_key(0, dict(zip(
-        graph.states[b][graph.probs[b] > 0].tolist(), graph.probs[b][graph.probs[b] > 0].tolist(),
-        strict=True)))[1], len(keys)) for b in range(len(graph.states))], dtype=np.int64)
-    point = np.empty(graph.num_nodes, dtype=np.int64)
-    firsts, count = [], 0
-    for t in range(1, graph.model.horizon + 1):
+    and first node, with their options: the greedy actions, one per class of equivalent ones
+    (:func:`memrl_core.lengths.ties.equivalent_actions`), ascending. The first option of
+    every point is the lowest greedy action, so the first tie-break of
+    :func:`memrl_core.lengths.ties.tie_breaks` needs no point at all; the points are built
+    step by step, only as far as they are asked for."""
+
+    def __init__(self, graph: BeliefGraph, greedy: np.ndarray) -> None:
+        self.graph, self.greedy = graph, greedy
+        keys: dict[tuple, int] = {}
+        self.tie_key = np.array([keys.setdefault(sparse_belief_key(0, dict(zip(
+            graph.states[b][graph.probs[b] > 0].tolist(),
+            graph.probs[b][graph.probs[b] > 0].tolist(), strict=True)))[1], len(keys))
+            for b in range(len(graph.states))], dtype=np.int64)
+
+    def level(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """The points of step ``t``: the index (from 0) of each node's point and the options
+        of each point, shape ``(P_t, A)``, padded with -1."""
+        graph, A = self.graph, self.graph.model.num_actions
         nodes = graph.level(t)
-        _, first, inverse = np.unique(tie_key[graph.belief[nodes]], return_index=True,
+        _, first, inverse = np.unique(self.tie_key[graph.belief[nodes]], return_index=True,
                                       return_inverse=True)
         rank = np.empty(len(first), dtype=np.int64)
         rank[np.argsort(first)] = np.arange(len(first))
-        point[nodes] = count + rank[inverse.reshape(-1)]
-        firsts.append(nodes[np.sort(first)])
-        count += len(first)
-    nodes = np.concatenate(firsts)
-    b = graph.belief[nodes]
-    support = np.where(graph.probs[b] > TOL, graph.states[b], -1)
-    kept = equivalent_actions(graph.model, graph.step_of(nodes), support, greedy[nodes])
-    A = graph.model.num_actions
-    reps = np.sort(np.where(kept, np.arange(A), A), axis=1)
-    return point, np.where(reps < A, reps, -1)
+        firsts = nodes[np.sort(first)]
+        b = graph.belief[firsts]
+        support = np.where(graph.probs[b] > TOL, graph.states[b], -1)
+        kept = equivalent_actions(graph.model, np.full(len(firsts), t), support,
+                                  self.greedy[firsts])
+        reps = np.sort(np.where(kept, np.arange(A), A), axis=1)
+        return rank[inverse.reshape(-1)], np.where(reps < A, reps, -1)
+
+    def count(self, cap: int) -> int:
+        """The number of tie-breaks, or ``cap + 1`` once it is known to exceed ``cap``."""
+        total = 1
+        for t in range(1, self.graph.model.horizon + 1):
+            sizes = (self.level(t)[1] >= 0).sum(axis=1)
+            total = tie_count([total, *sizes[sizes > 1].tolist()], cap)
+            if total > cap:
+                break
+        return total
+
+    def all(self) -> tuple[np.ndarray, np.ndarray]:
+        """The point of each node and the options of every point."""
+        point, options, count = [], [], 0
+        for t in range(1, self.graph.model.horizon + 1):
+            rank, reps = self.level(t)
+            point.append(count + rank)
+            options.append(reps)
+            count += len(reps)
+        return np.concatenate(point), np.concatenate(options)
 
 
 def task_credit_assignment_length(
@@ -914,26 +944,31 @@ def task_credit_assignment_length(
     """``c^M`` (Def. 2.B) over deterministic optimal policies whose tie-breaks are functions of
     ``(t, b_t)`` (all of them when there are at most ``max_policies``, else the lowest-index
     tie-break and random ones drawn with ``seed``), stopping once one attains the lower bound
-    valid for all optimal policies."""
+    valid for all optimal policies. The first, in both cases, takes the lowest greedy action
+    everywhere."""
     check_int("max_policies", max_policies, 1)
     graph = belief_graph(model) if graph is None else graph
     Q = optimal_q(graph) if Q is None else Q
     greedy = greedy_sets(Q)
-    point, reps = _tie_points(graph, greedy)
+    lower = _credit_lower_bound(graph, greedy)
+    best = _credit_of_policy(graph, greedy, greedy.argmax(axis=1))
+    points = _TiePoints(graph, greedy)
+    if best[0] == lower:  # no optimal policy can do better
+        total = points.count(max_policies)
+        return CreditResult(best[0], best[1], lower, True, 1, total <= max_policies)
+    point, reps = points.all()
     sizes = (reps >= 0).sum(axis=1)
     ties = np.flatnonzero(sizes > 1)
     total = tie_count(sizes[ties].tolist(), max_policies)
-    lower = _credit_lower_bound(graph, greedy)
-    best = None
-    searched = 0
+    searched = 1
     choice = np.zeros(len(reps), dtype=np.int64)
-    for picks in tie_breaks(sizes[ties], total, max_policies, seed):
+    for picks in itertools.islice(tie_breaks(sizes[ties], total, max_policies, seed), 1, None):
         searched += 1
         choice[ties] = picks
         c, witness = _credit_of_policy(graph, greedy, reps[point, choice[point]])
-        if best is None or c < best[0]:
+        if c < best[0]:
             best = (c, witness)
-        if c == lower:  # no optimal policy can do better
+        if c == lower:
             break
     c, witness = best
     return CreditResult(c, witness, lower, lower == c, searched, total <= max_policies)
