@@ -171,35 +171,35 @@ class BeliefGraph:
     def node_of(self, history: History) -> int:
         """The node that ``history`` reaches."""
         first = self.level(1)
-        node = int(first[self.obs[self.belief[first]] == history[0]][0])
+        b = int(self.belief[first[self.obs[self.belief[first]] == history[0]][0]])
         for k in range(1, len(history), 2):
-            node = int(self.children(np.array([node]))[0, history[k], history[k + 1]])
-        return node
+            b = int(self.successor[b, history[k], history[k + 1]])
+        return int(self.locate((len(history) + 1) // 2, np.array([b]))[0])
 
 
-def _kernel(model: TabularPOMDP) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``P(. | s, a)`` as sparse rows, per action ``a``: ``(row starts (S + 1,), next states,
-    probabilities)``."""
-    S = model.num_states
-    out = []
-    for a in range(model.num_actions):
-        s, s2 = np.nonzero(model.P[:, a, :] > 0)
-        starts = np.concatenate([[0], np.cumsum(np.bincount(s, minlength=S))])
-        out.append((starts, s2, model.P[s, a, s2]))
-    return out
+def _kernel(model: TabularPOMDP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``P(. | s, a)`` as sparse rows, row ``s * A + a``: ``(row starts (S A + 1,), next
+    states, probabilities)``."""
+    sa, s2 = np.nonzero(model.P.reshape(-1, model.num_states) > 0)
+    rows = model.num_states * model.num_actions
+    starts = np.concatenate([[0], np.cumsum(np.bincount(sa, minlength=rows))])
+    return starts, s2, model.P.reshape(-1, model.num_states)[sa, s2]
 
 
-def _predict(kernel: tuple[np.ndarray, np.ndarray, np.ndarray], num_states: int,
-             states: np.ndarray, probs: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``P(s_{t+1} | b, a)`` for a batch of beliefs (rows of ``states`` / ``probs``) as
-    entries ``(row, s', p)`` sorted by row and state."""
+def _predict(kernel: tuple[np.ndarray, np.ndarray, np.ndarray], num_actions: int,
+             num_states: int, states: np.ndarray, probs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``P(s_{t+1} | b, a)`` for a batch of beliefs (rows ``f`` of ``states`` / ``probs``) and
+    every action ``a``, as entries ``(f * A + a, s', p)`` sorted by row and state."""
     starts, nxt, q = kernel
     f, w = np.nonzero(probs > 0)
-    s, p = states[f, w], probs[f, w]
-    counts = starts[s + 1] - starts[s]
+    f = np.repeat(f, num_actions)
+    sa = np.repeat(states[probs > 0] * num_actions, num_actions) + np.tile(
+        np.arange(num_actions), len(f) // num_actions)
+    p = np.repeat(probs[probs > 0], num_actions)
+    counts = starts[sa + 1] - starts[sa]
     first = np.repeat(np.cumsum(counts) - counts, counts)
-    index = np.repeat(starts[s], counts) + np.arange(len(first)) - first
-    row = np.repeat(f, counts)
+    index = np.repeat(starts[sa], counts) + np.arange(len(first)) - first
+    row = np.repeat(f * num_actions + sa % num_actions, counts)
     key, inverse = np.unique(row * num_states + nxt[index], return_inverse=True)
     mass = np.bincount(inverse, np.repeat(p, counts) * q[index], minlength=len(key))
     return key // num_states, key % num_states, mass
@@ -234,19 +234,20 @@ def _observe(emit: np.ndarray, rows: np.ndarray, states: np.ndarray, mass: np.nd
 
 class _Beliefs:
     """The beliefs met so far, growing as the graph is built: each new ``(o, b)`` gets an
-    index (keyed by ``o`` and ``b`` rounded to 12 digits) and, once expanded, its law and
-    successors."""
+    index (keyed by ``o`` and ``b`` rounded to 12 digits) and, once expanded, its support,
+    law and successors (arrays of doubling capacity, read through :meth:`arrays`)."""
 
     def __init__(self, model: TabularPOMDP) -> None:
         self.model = model
         self.kernel = _kernel(model)
         self.index: dict[tuple, int] = {}
         self.rows: list[tuple[int, tuple, list[float]]] = []
+        self.expanded = 0
         A, Ob = model.num_actions, model.num_obs
-        self.law = np.zeros((0, A, Ob))
-        self.successor = np.zeros((0, A, Ob), dtype=np.int64)
-        self.states = np.zeros((0, 1), dtype=np.int64)
-        self.probs = np.zeros((0, 1))
+        self.law = np.zeros((16, A, Ob))
+        self.successor = np.full((16, A, Ob), -1, dtype=np.int64)
+        self.states = np.zeros((16, 1), dtype=np.int64)
+        self.probs = np.zeros((16, 1))
 
     def add(self, o: int, states: tuple, probs: list[float]) -> int:
         key = (o, states, tuple(round(p, 12) for p in probs))
@@ -256,32 +257,45 @@ class _Beliefs:
             self.rows.append((o, states, probs))
         return k
 
+    def _grow(self, K: int, W: int) -> None:
+        """Room for ``K`` beliefs of support ``W``."""
+        size, width = len(self.law), self.states.shape[1]
+        if K <= size and W <= width:
+            return
+        size, width = max(size, 2 * K), max(width, W)
+        law = np.zeros((size, *self.law.shape[1:]))
+        successor = np.full((size, *self.successor.shape[1:]), -1, dtype=np.int64)
+        states = np.zeros((size, width), dtype=np.int64)
+        probs = np.zeros((size, width))
+        n = self.expanded
+        law[:n], successor[:n] = self.law[:n], self.successor[:n]
+        states[:n, :self.states.shape[1]] = self.states[:n]
+        probs[:n, :self.probs.shape[1]] = self.probs[:n]
+        self.law, self.successor, self.states, self.probs = law, successor, states, probs
+
     def expand(self) -> None:
         """Law and successors of every belief added since the last call (one batch)."""
-        old, K = len(self.law), len(self.rows)
+        old, K = self.expanded, len(self.rows)
         if old == K:
             return
         new = self.rows[old:]
-        W = max(self.states.shape[1], max(len(s) for _, s, _ in new))
-        states = np.zeros((K, W), dtype=np.int64)
-        probs = np.zeros((K, W))
-        states[:old, :self.states.shape[1]] = self.states
-        probs[:old, :self.probs.shape[1]] = self.probs
+        self._grow(K, max(len(s) for _, s, _ in new))
         for k, (_, s, p) in enumerate(new, start=old):
-            states[k, :len(s)] = s
-            probs[k, :len(p)] = p
-        self.states, self.probs = states, probs
-        A, Ob = self.model.num_actions, self.model.num_obs
-        law = np.zeros((K - old, A, Ob))
-        successor = np.full((K - old, A, Ob), -1, dtype=np.int64)
-        for a in range(A):
-            rows, nxt, mass = _predict(self.kernel[a], self.model.num_states, states[old:],
-                                       probs[old:])
-            law[:, a], posts = _observe(self.model.O, rows, nxt, mass, K - old)
-            for row, o, s, p in posts:
-                successor[row, a, o] = self.add(o, s, p)
-        self.law = np.concatenate([self.law, law])
-        self.successor = np.concatenate([self.successor, successor])
+            self.states[k, :len(s)] = s
+            self.probs[k, :len(p)] = p
+        A = self.model.num_actions
+        rows, nxt, mass = _predict(self.kernel, A, self.model.num_states, self.states[old:K],
+                                   self.probs[old:K])
+        law, posts = _observe(self.model.O, rows, nxt, mass, (K - old) * A)
+        self.law[old:K] = law.reshape(K - old, A, -1)
+        for row, o, s, p in posts:
+            self.successor[old + row // A, row % A, o] = self.add(o, s, p)
+        self.expanded = K
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """Support, probabilities, law and successors of the expanded beliefs."""
+        n = self.expanded
+        return self.states[:n], self.probs[:n], self.law[:n], self.successor[:n]
 
 
 def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph:
@@ -327,14 +341,14 @@ def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph
     keys = np.concatenate([(t - 1) * K + np.sort(x) for t, x in enumerate(levels, start=1)])
     key_nodes = np.concatenate([offsets[t - 1] + np.argsort(x) for t, x in
                                 enumerate(levels, start=1)])
-    source, code = np.nonzero(beliefs.successor.reshape(len(beliefs.law), AO) >= 0)
-    edge_start = np.concatenate([[0], np.cumsum(np.bincount(source, minlength=len(beliefs.law)))])
-    return BeliefGraph(model, beliefs.states, beliefs.probs,
-                       np.array([o for o, _, _ in beliefs.rows], dtype=np.int64), beliefs.law,
-                       beliefs.successor, np.concatenate(levels), offsets,
-                       np.concatenate(parents), np.concatenate(rewards), p1[0][p1[0] > TOL],
-                       keys, key_nodes, edge_start, code,
-                       beliefs.successor.reshape(len(beliefs.law), AO)[source, code])
+    states, probs, law, successor = beliefs.arrays()
+    source, code = np.nonzero(successor.reshape(len(law), AO) >= 0)
+    edge_start = np.concatenate([[0], np.cumsum(np.bincount(source, minlength=len(law)))])
+    return BeliefGraph(model, states, probs,
+                       np.array([o for o, _, _ in beliefs.rows], dtype=np.int64), law,
+                       successor, np.concatenate(levels), offsets, np.concatenate(parents),
+                       np.concatenate(rewards), p1[0][p1[0] > TOL], keys, key_nodes,
+                       edge_start, code, successor.reshape(len(law), AO)[source, code])
 
 
 def optimal_q(graph: BeliefGraph) -> np.ndarray:
@@ -429,9 +443,10 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             once = np.r_[True, key[1:] != key[:-1]]
             key, first = key[once], order[once]
             if len(seen[t - 1]):
-                new = ~np.isin(key, seen[t - 1], assume_unique=True)
+                at = np.minimum(np.searchsorted(seen[t - 1], key), len(seen[t - 1]) - 1)
+                new = seen[t - 1][at] != key
                 key, first = key[new], first[new]
-                seen[t - 1] = np.union1d(seen[t - 1], key)
+                seen[t - 1] = np.sort(np.concatenate([seen[t - 1], key]), kind="stable")
             else:
                 seen[t - 1] = key
             U, V, parent = U[first], V[first], parent[first]
@@ -579,6 +594,12 @@ class _Classes:
         return self.members[self.starts[i]:self.starts[i + 1]]
 
 
+def _distinct(x: np.ndarray) -> np.ndarray:
+    """The distinct values of ``x``, ascending (``np.unique`` by a sort)."""
+    x = np.sort(x)
+    return x[np.r_[True, x[1:] != x[:-1]]] if len(x) else x
+
+
 def _first_rows(rows: np.ndarray) -> np.ndarray:
     """Whether each row of ``rows`` is the first of those equal to it."""
     order = np.lexsort(rows.T[::-1])  # stable: equal rows keep their order
@@ -596,7 +617,7 @@ def _images(graph: BeliefGraph, classes: _Classes) -> _Classes:
     t = int(graph.step_of(classes.members[:1])[0])
     member, code, to = graph.edges(graph.belief[classes.members])
     owner = np.repeat(np.arange(len(classes.parent)), np.diff(classes.starts))[member]
-    key = np.unique((owner * AO + code) * N + graph.locate(t + 1, to))
+    key = _distinct((owner * AO + code) * N + graph.locate(t + 1, to))
     combo, child = key // N, key % N
     first = np.flatnonzero(np.r_[True, combo[1:] != combo[:-1]])
     size = np.diff(np.r_[first, len(combo)])
