@@ -355,13 +355,17 @@ def optimal_q(graph: BeliefGraph) -> np.ndarray:
     """``Q*_t(b, a) = r̄_t(b, a) + gamma sum_o P(o | b, a) max_a' Q*_{t+1}(b', a')`` of every
     node, shape ``(N, A)``."""
     T, gamma = graph.model.horizon, graph.model.gamma
+    A, Ob = graph.model.num_actions, graph.model.num_obs
+    law = graph.law.reshape(len(graph.law), -1)
     Q = graph.rewards.copy()
     for t in range(T - 1, 0, -1):
         nodes = graph.level(t)
-        kids = graph.children(nodes) - graph.offsets[t]  # nodes of step t + 1, from 0
+        b = graph.belief[nodes]
+        row, code, to = graph.edges(b)
         V = Q[graph.level(t + 1)].max(axis=1)
-        v = np.where(kids >= 0, V[np.maximum(kids, 0)], 0.0)
-        Q[nodes] += gamma * np.einsum("bao,bao->ba", graph.law[graph.belief[nodes]], v)
+        future = law[b[row], code] * V[graph.locate(t + 1, to) - graph.offsets[t]]
+        Q[nodes] += gamma * np.bincount(row * A + code // Ob, future,
+                                        minlength=len(nodes) * A).reshape(-1, A)
     return Q
 
 
