@@ -144,10 +144,12 @@ class BeliefGraph:
         return out
 
     def locate(self, t: int, beliefs: np.ndarray) -> np.ndarray:
-        """The nodes of step ``t`` that hold ``beliefs`` (each must be one of them)."""
-        lo, hi = self.offsets[t - 1], self.offsets[t]
-        return self.key_nodes[lo + np.searchsorted(self.keys[lo:hi],
-                                                   (t - 1) * len(self.obs) + beliefs)]
+        """The nodes of step ``t`` that hold ``beliefs`` (each must be one of them), in time
+        ``O(N_t + len(beliefs))``: a table over the beliefs, filled only at those of ``t``."""
+        nodes = self.level(t)
+        table = np.empty(len(self.obs), dtype=np.int64)
+        table[self.belief[nodes]] = nodes
+        return table[beliefs]
 
     def edges(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The edges ``(a, o)`` of positive probability of each of ``beliefs``, ordered by
@@ -420,6 +422,7 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
     a task whose memory is long stops after a few diagonals."""
     T, N = graph.model.horizon, graph.num_nodes
     AO = graph.model.num_actions * graph.model.num_obs
+    code_type = np.int16 if AO < 2**15 else np.int64
     seen: list[np.ndarray] = [np.zeros(0, dtype=np.int64) for _ in range(T)]
     stored = 0
     for t0 in range(2, T + 1):
@@ -439,10 +442,9 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
         diagonal = _Diagonal(t0, [], [], [])
         U, V = seed[0], seed[1]
         parent = np.full(len(U), -1, dtype=np.int64)
-        rank = np.arange(len(U))  # the order in which the pairs are met
         for t in range(t0, T + 1):
             key = U * N + V
-            order = np.lexsort((rank, key))  # the first meeting of each pair
+            order = np.argsort(key, kind="stable")  # the first meeting of each pair
             key = key[order]
             once = np.r_[True, key[1:] != key[:-1]]
             key, first = key[once], order[once]
@@ -471,10 +473,11 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             idx, code, bu = graph.edges(graph.belief[U])
             bv = graph.successor.reshape(len(graph.successor), -1)[graph.belief[V][idx], code]
             ok = (bv >= 0) & (bu != bv)
-            idx, code, bu, bv = idx[ok], code[ok], bu[ok], bv[ok]
+            # met in the order (a, o), then pair (a radix sort of the small codes)
+            met = np.flatnonzero(ok)[np.argsort(code[ok].astype(code_type), kind="stable")]
+            idx, code, bu, bv = idx[met], code[met], bu[met], bv[met]
             if not len(idx):
                 break
-            rank = code * len(U) + idx  # by (a, o), then pair
             u, v = graph.locate(t + 1, bu), graph.locate(t + 1, bv)
             U, V, parent = np.minimum(u, v), np.maximum(u, v), idx * AO + code
         if diagonal.U:
