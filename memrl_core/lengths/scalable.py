@@ -877,8 +877,11 @@ def _credit_lower_bound(graph: BeliefGraph, greedy: np.ndarray) -> int:
     child = np.searchsorted(region, kids[row, act, o])
     p = gamma * graph.law[graph.belief[region[row]], act, o]
     steps = graph.step_of(region)
-    hi, lo = graph.rewards[region], graph.rewards[region]
+    rewards = graph.rewards[region]
+    hi, lo = rewards.copy(), rewards.copy()
     g_region = greedy[region]
+    vh = np.where(g_region, hi, -np.inf).max(axis=1)  # max over A* of Gmax_{n-1}
+    vl = np.where(g_region, lo, np.inf).min(axis=1)
     at = np.searchsorted(region, sources)
     src_steps = graph.step_of(sources)
     alive = np.ones(len(sources), dtype=bool)
@@ -889,14 +892,14 @@ def _credit_lower_bound(graph: BeliefGraph, greedy: np.ndarray) -> int:
         r0 = np.searchsorted(steps, src_steps[alive].min())
         r1 = np.searchsorted(steps, T - n + 1, side="right")
         e0, e1 = np.searchsorted(row, [r0, r1])
-        vh = np.where(g_region, hi, -np.inf).max(axis=1)[child[e0:e1]]
-        vl = np.where(g_region, lo, np.inf).min(axis=1)[child[e0:e1]]
         flat = (row[e0:e1] - r0) * A + act[e0:e1]
         size = (r1 - r0) * A
-        hi[r0:r1] = graph.rewards[region[r0:r1]] + np.bincount(
-            flat, p[e0:e1] * vh, minlength=size).reshape(-1, A)
-        lo[r0:r1] = graph.rewards[region[r0:r1]] + np.bincount(
-            flat, p[e0:e1] * vl, minlength=size).reshape(-1, A)
+        hi[r0:r1] = rewards[r0:r1] + np.bincount(
+            flat, p[e0:e1] * vh[child[e0:e1]], minlength=size).reshape(-1, A)
+        lo[r0:r1] = rewards[r0:r1] + np.bincount(
+            flat, p[e0:e1] * vl[child[e0:e1]], minlength=size).reshape(-1, A)
+        vh[r0:r1] = np.where(g_region[r0:r1], hi[r0:r1], -np.inf).max(axis=1)
+        vl[r0:r1] = np.where(g_region[r0:r1], lo[r0:r1], np.inf).min(axis=1)
         rows = np.flatnonzero(alive)
         done = rows[_decided(greedy[sources[rows]], hi[at[rows]], lo[at[rows]])]
         if len(done):
