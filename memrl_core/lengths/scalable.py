@@ -113,6 +113,7 @@ class BeliefGraph:
     edge_start: np.ndarray  # (K + 1,): the edges of belief b are edge_start[b] .. [b + 1] - 1
     edge_code: np.ndarray  # (E,): a * Ob + o of each edge (ascending per belief)
     edge_to: np.ndarray  # (E,): the belief it leads to
+    first_code: np.ndarray  # (K, A * Ob): the lowest a * Ob + o that leads b where this one does
 
     @property
     def num_nodes(self) -> int:
@@ -344,13 +345,20 @@ def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph
     key_nodes = np.concatenate([offsets[t - 1] + np.argsort(x) for t, x in
                                 enumerate(levels, start=1)])
     states, probs, law, successor = beliefs.arrays()
-    source, code = np.nonzero(successor.reshape(len(law), AO) >= 0)
+    flat = successor.reshape(len(law), AO)
+    source, code = np.nonzero(flat >= 0)
     edge_start = np.concatenate([[0], np.cumsum(np.bincount(source, minlength=len(law)))])
+    order = np.argsort(source * K + flat[source, code], kind="stable")
+    ordered = (source * K + flat[source, code])[order]
+    group = np.cumsum(np.r_[True, ordered[1:] != ordered[:-1]]) - 1
+    first_code = np.full(flat.shape, -1, dtype=np.int64)
+    first_code[source[order], code[order]] = code[order][np.r_[0, np.flatnonzero(
+        np.diff(group)) + 1]][group]
     return BeliefGraph(model, states, probs,
                        np.array([o for o, _, _ in beliefs.rows], dtype=np.int64), law,
                        successor, np.concatenate(levels), offsets, np.concatenate(parents),
                        np.concatenate(rewards), p1[0][p1[0] > TOL], keys, key_nodes,
-                       edge_start, code, successor.reshape(len(law), AO)[source, code])
+                       edge_start, code, flat[source, code], first_code)
 
 
 def optimal_q(graph: BeliefGraph) -> np.ndarray:
@@ -472,7 +480,9 @@ def _search_pairs(graph: BeliefGraph, quantities: list[_Quantity], max_pairs: in
             # the same (a, o) from both: the edges of u, looked up in v's successors
             idx, code, bu = graph.edges(graph.belief[U])
             bv = graph.successor.reshape(len(graph.successor), -1)[graph.belief[V][idx], code]
-            ok = (bv >= 0) & (bu != bv)
+            first_u = graph.first_code[graph.belief[U][idx], code]
+            ok = (bv >= 0) & (bu != bv) & ~(
+                (first_u < code) & (first_u == graph.first_code[graph.belief[V][idx], code]))
             # met in the order (a, o), then pair (a radix sort of the small codes)
             met = np.flatnonzero(ok)[np.argsort(code[ok].astype(code_type), kind="stable")]
             idx, code, bu, bv = idx[met], code[met], bu[met], bv[met]
