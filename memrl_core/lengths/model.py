@@ -235,24 +235,26 @@ class TabularPOMDP:
         return float(self._reward_table[t - 1, s, a])
 
     @cached_property
-    def successors(self) -> tuple[tuple[tuple[np.ndarray, np.ndarray], ...], ...]:
-        """Sparse rows of ``P``: ``successors[s][a] = (next states, probabilities)``."""
-        rows = []
-        for s in range(self.num_states):
-            row = []
-            for a in range(self.num_actions):
-                nxt = np.flatnonzero(self.P[s, a] > 0)
-                row.append((nxt, self.P[s, a, nxt]))
-            rows.append(tuple(row))
-        return tuple(rows)
-
-    @cached_property
     def same_successors(self) -> np.ndarray:
         """``[s, a, a']``: whether ``a`` and ``a'`` lead from ``s`` to the same successors
         with the same probabilities (to 12 digits), shape ``(S, A, A)``."""
-        rows = [[(tuple(nxt.tolist()), tuple(np.round(p, 12).tolist())) for nxt, p in row]
-                for row in self.successors]
-        return np.array([[[x == y for y in row] for x in row] for row in rows], dtype=bool)
+        S, A = self.num_states, self.num_actions
+        rows = self.P.reshape(S * A, S)
+        row, nxt = np.nonzero(rows > 0)  # by row (s, a), then successor
+        prob = np.round(rows[row, nxt], 12)
+        count = np.bincount(row, minlength=S * A).reshape(S, A)
+        start = (np.cumsum(count) - count.reshape(-1)).reshape(S, A)
+        same = np.zeros((S, A, A), dtype=bool)
+        for a in range(A):
+            for b in range(A):
+                states = np.flatnonzero(count[:, a] == count[:, b])
+                n = count[states, a]
+                owner = np.repeat(np.arange(len(states)), n)
+                j = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+                i, k = start[states, a][owner] + j, start[states, b][owner] + j
+                differs = (nxt[i] != nxt[k]) | (prob[i] != prob[k])
+                same[states, a, b] = np.bincount(owner, differs, minlength=len(states)) == 0
+        return same
 
     def describe_history(self, history: History) -> str:
         """``h`` with this model's observation and action names."""
