@@ -326,18 +326,20 @@ def belief_graph(model: TabularPOMDP, max_nodes: int = MAX_NODES) -> BeliefGraph
             break
         nxt = beliefs.successor[level].reshape(-1)
         edges = np.flatnonzero(nxt >= 0)
-        found, first = np.unique(nxt[edges], return_index=True)
-        order = np.argsort(first)
-        total += len(order)
+        reached = nxt[edges]
+        first = np.full(len(beliefs.rows), len(reached))
+        np.minimum.at(first, reached, np.arange(len(reached)))
+        met = np.flatnonzero(first[reached] == np.arange(len(reached)))  # first meetings
+        total += len(met)
         if total > max_nodes:
             raise ModelTooLargeError(
                 f"the belief graph exceeds max_nodes={max_nodes} nodes by t={t + 1} of "
                 f"T={T}; beliefs do not merge enough for memrl_core.lengths.scalable: "
                 f"estimate the lengths from samples with memrl_core.lengths.estimate"
             )
-        parents.append(start * AO + edges[first[order]])
+        parents.append(start * AO + edges[met])
         start += len(level)
-        level = found[order]
+        level = reached[met]
         levels.append(level)
     K = len(beliefs.rows)
     offsets = np.concatenate([[0], np.cumsum([len(x) for x in levels])])
