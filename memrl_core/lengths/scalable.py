@@ -10,10 +10,12 @@ on it.
 **Beliefs and nodes.** The Bayes update does not depend on ``t``, and in the tasks of Table 1
 the same few beliefs recur at many steps (a T-Maze at ``T = 1500`` has about 3,000 beliefs and
 2.3 million nodes). So each distinct ``(o, b)`` is stored once, with its law
-``P(o' | b, a)`` and its successor under each ``(a, o')`` (:class:`BeliefGraph`), and the
-nodes of a step are an array of belief indices: step ``t + 1`` is the set of successors of
-step ``t``, found with one ``np.unique`` (:func:`belief_graph`). Every later pass is a numpy
-operation per step, or per sweep over all steps, never a Python loop over nodes.
+``P(o' | b, a)``, its successor under each ``(a, o')`` and its edges (the ``(a, o')`` of
+positive probability) (:class:`BeliefGraph`), and the nodes of a step are an array of belief
+indices: step ``t + 1`` is the set of successors of step ``t``, in the order a scan of
+``(node, a, o')`` first meets them (:func:`belief_graph`). Finding the node of a belief at a
+step is a lookup in a table over the beliefs (:meth:`BeliefGraph.locate`). Every later pass
+is a numpy operation per step, or per sweep over all steps, never a Python loop over nodes.
 
 **Same-suffix test with synchronised pairs.** Two histories with equal last ``n`` observations
 and ``n - 1`` actions reach node pair ``(u, v)``; let ``l_t(u, v)`` be the longest common
@@ -39,16 +41,16 @@ for all optimal policies, :func:`memrl_core.lengths.exact.credit_lower_bound`) n
 backward DP, run on the nodes that optimal continuations from the undecided histories reach
 (:func:`_credit_lower_bound`).
 
-Complexity, with ``N = sum_t N_t`` nodes, ``K`` beliefs, ``E`` the edges ``(a, o)`` of
-positive probability per node (``<= A Ob``) and ``P_t`` node pairs met at step ``t``: the graph
-costs ``O(K E s)`` for the Bayes updates (``s`` the support size times successors) and
-``O(N E log)`` for the steps; ``Q*`` ``O(N A Ob)``; the pair search ``O(sum_t P_t A Ob)``, and
-``O(d N A Ob)`` when it stops after ``d`` diagonals of about ``N_t`` pairs each (the T-Mazes:
-``d <= 3``); the suffix classes, when needed, as many classes per step as there are
-undecided suffixes; the credit of a policy ``O(sum_h c(h) w)`` over the visited histories
+Complexity, with ``N = sum_t N_t`` nodes, ``K`` beliefs, ``E`` edges per belief
+(``<= A Ob``) and ``P_t`` node pairs met at step ``t``: the graph costs ``O(K E s)`` for the
+Bayes updates (``s`` the support size times successors) and ``O(N E)`` for the steps; ``Q*``
+``O(N E)``; the pair search ``O(sum_t P_t E log)`` (the pairs of a step are found by a sort),
+and it stops after ``d`` diagonals (the T-Mazes: ``d <= 2``, of about ``N_t`` and ``4 N_t``
+pairs per step); the suffix classes, when needed, as many per step as there are distinct
+undecided suffix sets; the credit of a policy ``O(sum_h c(h) w)`` over the visited histories
 ``h`` (``w`` the nodes its law reaches per step); the bound ``O(n R)``, ``R`` the nodes that
-optimal continuations of the ``n``-step undecided histories reach. For the T-Mazes all of
-these are ``O(T^2)`` with numpy calls ``O(T)``, or ``O(T)`` sweeps of a few nodes per step.
+optimal continuations of the histories undecided after ``n = 1`` reach. For the T-Mazes all
+of these are ``O(T^2)`` work in ``O(T)`` numpy passes.
 Only same-time comparison (``same_time=True``) is supported; the other reading is brute force.
 """
 
@@ -113,7 +115,7 @@ class BeliefGraph:
     edge_start: np.ndarray  # (K + 1,): the edges of belief b are edge_start[b] .. [b + 1] - 1
     edge_code: np.ndarray  # (E,): a * Ob + o of each edge (ascending per belief)
     edge_to: np.ndarray  # (E,): the belief it leads to
-    first_code: np.ndarray  # (K, A * Ob): the lowest a * Ob + o that leads b where this one does
+    first_code: np.ndarray  # (K, A * Ob): the lowest a * Ob + o with the same successor
 
     @property
     def num_nodes(self) -> int:
@@ -194,8 +196,7 @@ def _predict(kernel: tuple[np.ndarray, np.ndarray, np.ndarray], num_actions: int
     """``P(s_{t+1} | b, a)`` for a batch of beliefs (rows ``f`` of ``states`` / ``probs``) and
     every action ``a``, as entries ``(f * A + a, s', p)`` sorted by row and state."""
     starts, nxt, q = kernel
-    f, w = np.nonzero(probs > 0)
-    f = np.repeat(f, num_actions)
+    f = np.repeat(np.nonzero(probs > 0)[0], num_actions)
     sa = np.repeat(states[probs > 0] * num_actions, num_actions) + np.tile(
         np.arange(num_actions), len(f) // num_actions)
     p = np.repeat(probs[probs > 0], num_actions)
