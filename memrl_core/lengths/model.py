@@ -196,11 +196,10 @@ class TabularPOMDP:
             index = tuple(int(i) for i in np.argwhere(~np.isfinite(R))[0])
             raise ValueError(f"R{list(index)} is not finite")
         # r̄_t(s, a) = E[r_t | s_t = s, a_t = a] = sum_{s'} P[s, a, s'] R_t[s, a, s'].
-        by_time = R if layout.startswith("T") else np.broadcast_to(R, (horizon, *R.shape))
-        if by_time.ndim == 4:
-            table = np.einsum("tsaz,saz->tsa", by_time, P)
-        else:
-            table = np.array(by_time)
+        # A reward that does not depend on t is tabulated once and read at every step.
+        table = np.einsum("...saz,saz->...sa", R, P) if layout.endswith("SAS") else np.array(R)
+        if not layout.startswith("T"):
+            table = np.broadcast_to(table, (horizon, S, A))
         for name, value in (("P", P), ("O", O), ("R", R), ("b0", b0), ("_reward_table", table)):
             value.setflags(write=False)
             set_(self, name, value)
