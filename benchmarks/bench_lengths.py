@@ -50,6 +50,7 @@ try:
     else:
         model = next(e for e in TABLE1 if e.name == task).model(T)
     built = time.perf_counter()
+    print(json.dumps({"built": built - start}), flush=True)
     r = analyze(model, method=method)
 except ModelTooLargeError as e:
     print(json.dumps({"refused": str(e)[:90] + "..."}))
@@ -79,8 +80,10 @@ def one_run(task: str, T: int, method: str, limit: float, code: Path,
         done = subprocess.run([sys.executable, "-c", ONE_RUN, task, str(T), method],
                               capture_output=True, text=True, timeout=limit, env=env,
                               cwd=code, preexec_fn=limit_memory)
-    except subprocess.TimeoutExpired:
-        return {"stopped": limit}
+    except subprocess.TimeoutExpired as e:
+        out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+        built = [json.loads(line)["built"] for line in out.splitlines() if '"built"' in line]
+        return {"stopped": limit, "built": built[0] if built else None}
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or [f"exit status {done.returncode}"])[-1]
         return {"failed": last[:90]}
@@ -104,7 +107,9 @@ def note(result: dict | None) -> str:
     if "failed" in result:
         return "failed: " + result["failed"]
     if "stopped" in result:
-        return "stopped; larger T skipped"
+        where = ("while the model was built" if result.get("built") is None else
+                 f"in the analysis (model built in {result['built']:.1f} s)")
+        return f"stopped {where}; larger T skipped"
     return f"{tuple(result['lengths'])}, S = {result['states']}, built in {result['build']:.1f} s"
 
 
