@@ -25,6 +25,20 @@ def test_valid_model_attributes_and_expected_reward():
     assert m.reward_table.shape == (5, 3, 2)
 
 
+def test_rewards_of_next_states_are_expected_at_every_step():
+    """r̄_t(s, a) = sum_s' P(s' | s, a) R_t(s, a, s'), by hand, whether or not R depends on t:
+    from s = 1 with a = 0 the next state is 2 with probability 1/3."""
+    P, O, _, b0 = _arrays(S=3, A=2, Ob=2)  # noqa: E741
+    R = np.zeros((3, 2, 3))
+    R[1, 0, 2] = 6.0
+    m = TabularPOMDP(P, O, R, b0, horizon=4)
+    assert [m.expected_reward(t, 1, 0) for t in (1, 2, 3, 4)] == pytest.approx([2.0] * 4)
+    by_step = np.zeros((4, 3, 2, 3))
+    by_step[:, 1, 0, 2] = [3.0, 6.0, 0.0, 9.0]
+    m = TabularPOMDP(P, O, by_step, b0, horizon=4, reward_layout="TSAS")
+    assert [m.expected_reward(t, 1, 0) for t in (1, 2, 3, 4)] == pytest.approx([1, 2, 0, 3])
+
+
 def test_time_dependent_reward_index_zero_is_t_equals_one():
     P, O, _, b0 = _arrays()  # noqa: E741
     R = np.zeros((3, 2, 2))
