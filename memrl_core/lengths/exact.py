@@ -522,19 +522,21 @@ def optimal_policies(
     tree = history_tree(model, max_histories)
     greedy = greedy_sets(_evaluate(tree, None))
     keys = [belief_key(int(t), b) for t, b in zip(tree.times, tree.beliefs, strict=True)]
-    points: dict[tuple, list[int]] = {}
+    first: dict[tuple, int] = {}
     for i, key in enumerate(keys):
-        if key not in points:
-            points[key] = equivalent_actions(model, key[0], tree.beliefs[i],
-                                             np.flatnonzero(greedy[i]))
+        first.setdefault(key, i)
+    rows = np.array(list(first.values()))
+    supports = np.where(tree.beliefs[rows] > TOL, np.arange(model.num_states), -1)
+    kept = equivalent_actions(model, tree.times[rows], supports, greedy[rows])
+    points = {key: np.flatnonzero(row).tolist() for key, row in zip(first, kept, strict=True)}
     ties = {k: v for k, v in points.items() if len(v) > 1}
     order = list(ties)
-    total = int(np.prod([len(ties[k]) for k in order], dtype=object)) if order else 1
-    combos = tie_breaks(ties, order, total, max_policies, seed)
+    sizes = [len(ties[k]) for k in order]
+    total = int(np.prod(sizes, dtype=object)) if sizes else 1
     eye = np.eye(model.num_actions)
     policies = []
-    for c, combo in enumerate(combos):
-        chosen = dict(zip(order, combo, strict=True))
+    for c, picks in enumerate(tie_breaks(sizes, total, max_policies, seed)):
+        chosen = {k: ties[k][p] for k, p in zip(order, picks.tolist(), strict=True)}
         table = {h: eye[chosen.get(keys[i], points[keys[i]][0])]
                  for i, h in enumerate(tree.histories)}
         policies.append(TabularPolicy(table, f"pi*_{c + 1}"))

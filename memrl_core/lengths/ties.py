@@ -6,14 +6,14 @@ calculators (:mod:`memrl_core.lengths.exact` and :mod:`memrl_core.lengths.scalab
 * :func:`same_values` and :func:`differing_action` compare rows of values;
 * :func:`greedy_sets`: the greedy actions ``A*`` of each row of ``Q``;
 * :func:`belief_key` (or :func:`sparse_belief_key`), :func:`equivalent_actions` and
-  :func:`tie_breaks` enumerate the
+  :func:`tie_breaks` (with :func:`tie_count`) enumerate the
   deterministic optimal policies: one per way of breaking the ties of ``A*`` by ``(t, b_t)``.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
@@ -51,46 +51,59 @@ def sparse_belief_key(t: int, belief: dict[int, float]) -> tuple:
     return (t, tuple((s, p) for s, p in rounded if p != 0))
 
 
-def equivalent_actions(model: TabularPOMDP, t: int, belief: np.ndarray, actions) -> list[int]:
-    """One representative per class of ``actions`` that are indistinguishable from belief
-    ``b_t``: equal expected reward (within ``TOL``) and, for ``t < T``, the same successors
-    with the same probabilities (to 12 digits) from every state of its support."""
-    return equivalent_on(model, t, np.flatnonzero(belief > TOL).tolist(), actions)
+def equivalent_actions(model: TabularPOMDP, steps: np.ndarray, supports: np.ndarray,
+                       options: np.ndarray) -> np.ndarray:
+    """One representative per class of indistinguishable actions, at many points at once.
+
+    Point ``i`` is a belief at step ``steps[i]`` whose support (the states of probability
+    above ``TOL``) is ``supports[i]``, padded with -1 (shape ``(P, W)``), with the candidate
+    actions ``options[i]`` (boolean, shape ``(P, A)``). Two actions are indistinguishable
+    there when they have the same expected reward (within ``TOL``, and ``1e-5`` relatively)
+    and, for ``t < T``, the same successors with the same probabilities (to 12 digits,
+    :attr:`~memrl_core.lengths.model.TabularPOMDP.same_successors`) from every state of the
+    support. Scanning the actions in order, each is kept unless it is indistinguishable from
+    one kept before; returns the kept ones, boolean ``(P, A)``."""
+    steps = np.asarray(steps, dtype=np.int64)
+    supports = np.asarray(supports, dtype=np.int64).reshape(len(steps), -1)
+    options = np.asarray(options, dtype=bool)
+    states = np.maximum(supports, 0)
+    outside = supports < 0
+    rewards = model.reward_table[(steps - 1)[:, None], states]  # (P, W, A)
+    last = (steps == model.horizon)[:, None]
+    keep = np.zeros_like(options)
+    for a in range(options.shape[1]):
+        kept = options[:, a].copy()
+        for r in range(a):
+            rew = (np.abs(rewards[..., a] - rewards[..., r])
+                   <= TOL + 1e-5 * np.abs(rewards[..., r]))
+            alike = ((rew & (last | model.same_successors[states, a, r])) | outside).all(axis=1)
+            kept &= ~(keep[:, r] & alike)
+        keep[:, a] = kept
+    return keep
 
 
-def equivalent_on(model: TabularPOMDP, t: int, support: list[int], actions) -> list[int]:
-    """:func:`equivalent_actions` for a belief given by its support (the states of
-    probability above ``TOL``)."""
-    actions = [int(a) for a in actions]
-    if len(actions) < 2:
-        return actions
-    rewards = model.reward_table[t - 1]
-    rows = model.successor_signatures
-    reps: list[int] = []
-    for a in actions:
-        same = False
-        for r in reps:
-            rew = all(abs(rewards[s, a] - rewards[s, r]) <= TOL + 1e-5 * abs(rewards[s, r])
-                      for s in support)
-            trans = t == model.horizon or all(rows[s][a] == rows[s][r] for s in support)
-            if rew and trans:
-                same = True
-                break
-        if not same:
-            reps.append(a)
-    return reps
+def tie_count(sizes: Sequence[int], cap: int) -> int:
+    """The number of tie-breaks, ``prod(sizes)``, or ``cap + 1`` once it exceeds ``cap``
+    (the product of a large graph's choices is a number with millions of digits)."""
+    total = 1
+    for size in sizes:
+        total *= int(size)
+        if total > cap:
+            return cap + 1
+    return total
 
 
-def tie_breaks(ties: dict[tuple, list[int]], order: list[tuple], total: int, max_policies: int,
-               seed: int) -> Iterator[tuple[int, ...]]:
-    """Choices at the tie points ``order``: all ``total`` combinations if at most
-    ``max_policies``, else the lowest-index one followed by random ones drawn with ``seed``."""
+def tie_breaks(sizes: Sequence[int], total: int, max_policies: int, seed: int,
+               ) -> Iterator[np.ndarray]:
+    """Choices at tie points with ``sizes[k]`` options each, as the index chosen at each
+    point: all ``total`` combinations if at most ``max_policies``, else the lowest-index one
+    followed by random ones drawn with ``seed``."""
+    sizes = np.asarray(sizes, dtype=np.int64)
     if total <= max_policies:
-        yield from itertools.product(*(ties[k] for k in order))
+        for combo in itertools.product(*(range(int(s)) for s in sizes)):
+            yield np.array(combo, dtype=np.int64)
         return
-    yield tuple(ties[k][0] for k in order)
+    yield np.zeros(len(sizes), dtype=np.int64)
     rng = np.random.default_rng(seed)
-    sizes = np.array([len(ties[k]) for k in order])
     for _ in range(max_policies - 1):
-        picks = (rng.random(len(order)) * sizes).astype(np.int64)
-        yield tuple(ties[k][p] for k, p in zip(order, picks.tolist(), strict=True))
+        yield (rng.random(len(sizes)) * sizes).astype(np.int64)
