@@ -39,14 +39,13 @@ from memrl_core.agents import DDQN, DDQNConfig
 from memrl_core.envs import PassiveTMazeVectorEnv
 from memrl_core.experiments import get_experiment, load_results
 from memrl_core.experiments.runner import train_run
-from memrl_core.experiments.specs import PROTOCOL_STUDY
+from memrl_core.experiments.specs import GPT_1, GPT_1_QK, LSTM, PROTOCOL_STUDY
 from memrl_core.models import ModelConfig
 from memrl_core.replay import EpisodicReplay
 from memrl_core.train import play, read_log
 
 TS = (50, 100, 200)
-MODELS = {"lstm": ModelConfig(encoder="lstm"), "gpt": ModelConfig(encoder="gpt"),
-          "gpt-qk3": ModelConfig(encoder="gpt", qk_norm=3.0)}
+ARMS = (LSTM, GPT_1, GPT_1_QK)
 SETTINGS = ("passive-long", *(spec.name for spec in PROTOCOL_STUDY))
 
 
@@ -132,11 +131,11 @@ def main() -> None:
     torch.set_num_threads(1)
     if "update" in parts:
         print("ms per update, bf16, 1 thread (best of 3 means of 20)")
-        print(f"{'':<8} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
-        for name, model in MODELS.items():
+        print(f"{'':<12} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
+        for arm in ARMS:
             for T in TS:
-                b64, b32 = (ms_per_update(T, model, b) for b in (64, 32))
-                print(f"{name:<8} {T:>4} {b64:17.1f} {b32:16.1f}")
+                b64, b32 = (ms_per_update(T, arm.model(), b) for b in (64, 32))
+                print(f"{arm.key:<12} {T:>4} {b64:17.1f} {b32:16.1f}")
         ours = get_experiment("passive-long").runs("full")[0].config().updates_per_episode
         print(f"updates per episode: paper 0.25 T ({', '.join(f'{T / 4:g}' for T in TS)} at "
               f"T = {', '.join(map(str, TS))}), passive-long {ours:g}")

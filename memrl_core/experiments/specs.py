@@ -384,8 +384,7 @@ PASSIVE_LONG_RATIO = _tmaze(
     "The paper's update ratio at the episodes of passive-long: Passive T-Maze, 0.25 updates "
     "of 64 episodes per step, learning rate 3e-4, 2000 episodes",
     PASSIVE, (LSTM, GPT_1_QK),
-    Budget(grid=(20, 30), seeds=SEEDS, num_episodes=2000, eval_every=50, eval_episodes=20,
-           num_envs=10),
+    dataclasses.replace(_k8((20, 30)), updates_per_episode=0.0),  # 0: per step instead
     label="ratio")
 """The ablation of the update schedule of :data:`PASSIVE_LONG`: the same arms, episodes and
 evaluations under the paper's DDQN settings (0.25 updates per environment step of batches of

@@ -297,7 +297,7 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
         if pairs:
             lines.append(f"  {arm.label}")
         for p, e, f in pairs:
-            overlap = e.low <= f.high and f.low <= e.high
+            overlap = _not_above((e, f), math.nan) and _not_above((f, e), math.nan)
             if not overlap:
                 differ.append(f"{arm.label} at {axis} = {p}")
             lines.append(f"    {axis} = {p:3d}: {_fmt(e, 2)} | {_fmt(f, 2)}"
