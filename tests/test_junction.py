@@ -7,10 +7,19 @@ import torch
 
 import memrl_core.envs  # noqa: F401  (registers the T-Mazes)
 from memrl_core.envs.tmaze import DOWN, LEFT, RIGHT, UP
-from memrl_core.experiments.junction import junction_readout, optimal_history, relearn
+from memrl_core.experiments import get_experiment
+from memrl_core.experiments.junction import (
+    credit_rows,
+    credit_text,
+    junction_readout,
+    optimal_history,
+    relearn,
+)
+from memrl_core.experiments.results import ExperimentResults, RunResult
+from memrl_core.experiments.specs import GPT_2_QK, LSTM
 from memrl_core.models import ModelConfig
 from memrl_core.models.gpt import GPTEncoder
-from memrl_core.train import TrainConfig, make_agent
+from memrl_core.train import TrainConfig, make_agent, play
 
 torch.set_num_threads(1)
 PASSIVE, ACTIVE = "memrl/PassiveTMaze-v0", "memrl/ActiveTMaze-v0"
@@ -94,3 +103,73 @@ def test_relearn_teaches_a_fresh_agent_without_touching_it_or_the_global_rng():
     assert n is not None and 0 < n <= 400 and n % 20 == 0
     assert all(torch.equal(v, agent.state_dict()[k]) for k, v in before.items())
     assert relearn(agent, PASSIVE, 6, max_updates=400, check_every=20) == n
+
+
+@pytest.mark.parametrize("encoder", ["gpt", "lstm"])
+def test_the_first_step_readout_is_the_action_the_agent_plays(encoder):
+    """The first step's Q-values come from the whole optimal history at once; the agent acting
+    step by step (its KV cache or LSTM state, as in training) takes the same greedy action at
+    t = 1 in every episode: the Active T-Maze's first observation shows no goal."""
+    T = 8
+    cfg = TrainConfig(env=ACTIVE, T=T, model=ModelConfig(encoder=encoder, layers=2, heads=2),
+                      num_episodes=1)
+    envs = gym.make_vec(ACTIVE, 4, T=T)
+    clear = 0
+    for seed in range(4):
+        torch.manual_seed(seed)
+        agent = make_agent(cfg, envs.single_observation_space, envs.single_action_space, T,
+                           "cpu")
+        out = junction_readout(agent, ACTIVE, T)
+        q = out["up"]["first_q"]  # rounded to 4 decimals
+        assert q == out["down"]["first_q"] and q[out["up"]["first_action"]] >= max(q) - 1e-4
+        (played,) = {int(e["actions"][0]) for e in play(agent, envs, seed, greedy=True)}
+        assert q[played] >= max(q) - 1e-4
+        if sorted(q)[-2] < max(q) - 2e-4:  # no near tie: the same action
+            clear += 1
+            assert played == out["up"]["first_action"]
+    assert clear >= 2
+
+
+def _run(arm, T, seed, success, remembers, relearned, first):
+    turn = {"up": UP, "down": DOWN} if remembers else {"up": UP, "down": UP}
+    junction = {g: {"turn": turn[g], "first_action": first} for g in ("up", "down")}
+    junction |= {"remembers": remembers, "relearn": relearned}
+    meta = {"config": {"env": ACTIVE}, "final_success": success, "junction": junction}
+    return RunResult(f"{arm.key}-{T}-{seed}", arm, T, T, seed, {}, meta)
+
+
+def test_credit_rows_and_text_count_what_the_runs_lack():
+    """Six hand-made readouts: two solved runs that step left, three below 0.9 that step
+    right (one remembers the goal at J, one relearns it in 100 updates, one never does) and
+    one below 0.9 that steps left, in two sweeps that share one of them; a passive run and a
+    readout of an older probe are left out."""
+    runs = [_run(LSTM, 20, 0, 1.0, True, 0, LEFT), _run(GPT_2_QK, 20, 0, 0.96, True, 0, LEFT),
+            _run(LSTM, 20, 1, 0.5, True, 0, RIGHT), _run(LSTM, 30, 0, 0.4, False, 100, RIGHT),
+            _run(GPT_2_QK, 20, 1, 0.6, False, None, RIGHT),
+            _run(GPT_2_QK, 30, 0, 0.7, False, 50, LEFT)]
+    old = _run(LSTM, 30, 1, 0.5, True, 0, RIGHT)
+    del old.meta["junction"]["up"]["first_action"]
+    passive = _run(LSTM, 30, 2, 0.5, True, 0, RIGHT)
+    passive.meta["config"]["env"] = PASSIVE
+    spec = get_experiment("active-long")
+    results = ExperimentResults(spec, "full", runs[:4] + [old, passive], {})
+    shared = ExperimentResults(spec, "full", runs[3:], {})  # one run in both
+    rows = credit_rows(results, None, shared)
+    assert [r["run_id"] for r in rows] == [
+        r.run_id for r in sorted(runs, key=lambda r: (r.arm.key, r.T, r.seed))]
+    assert [r["steps_left"] for r in rows] == [True, False, True, True, False, False]
+    text = credit_text(rows)
+    table, words = text.split("\n\n")
+    assert table.splitlines()[1:] == [
+        GPT_2_QK.label,
+        "  T = 20      2   0.78         1        -     1",
+        "  T = 30      1   0.70         0       50     1",
+        LSTM.label,
+        "  T = 20      2   0.75         2              1",
+        "  T = 30      1   0.40         0      100     0"]
+    words = " ".join(words.split())
+    assert "Of the 4 runs that end below a final success of 0.9, 3 do not step left" in words
+    assert "Of those, 1 remember the goal at the junction when led there along the optimal " \
+        "path, and 1 more relearn it within 100 supervised updates." in words
+    assert "Their networks can carry" not in words  # one never relearns it
+    assert words.endswith("Of the 2 runs at or above 0.9, 2 step left first.")

@@ -7,6 +7,13 @@ not has the same Q-values at ``J`` whatever ``G`` was, and turns the same way ev
 0.5). For a GPT, the attention of the junction step shows *why* it does not remember: the weight
 it puts on the oracle's step.
 
+On the Active T-Maze a run can also fail one step earlier, at the first: the optimal policy
+steps left, away from the junction, to see the oracle, and no reward says so until the last step,
+``T - 1`` steps later (credit-assignment length ``T``, Example 2). The Q-values of the first step
+tell the two failures apart (:func:`credit_rows`): a run that remembers ``G`` at ``J`` (or
+relearns it in a few dozen supervised updates) but whose greedy first action is not ``LEFT`` has
+the memory the task needs and lacks the credit.
+
 :func:`junction_readout` plays the optimal policy's history for each goal (so every agent is
 probed on the same histories) and returns, per goal, the agent's Q-values at ``J`` and, for GPT,
 each block's attention weight (mean over heads) from ``J`` to the oracle step and to ``J``
@@ -28,10 +35,12 @@ import numpy as np
 import torch
 
 from memrl_core.agents.common import SequenceAgent, autocast
-from memrl_core.envs.tmaze import DOWN, UP
+from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
 from memrl_core.experiments.results import ExperimentResults
+from memrl_core.experiments.specs import ACTIVE
 from memrl_core.models.gpt import GPTEncoder
+from memrl_core.page import wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
 
 GOALS = {"up": 1.0, "down": -1.0}  # the oracle's signal o_O[1] for G1 (up) and G2 (down)
@@ -74,13 +83,15 @@ def _read(agent: SequenceAgent, obs: torch.Tensor, prev: torch.Tensor,
           oracle: int) -> dict[str, Any]:
     """:func:`junction_readout` on the inputs of :func:`_inputs`; ``oracle``: the oracle's step."""
     agent.eval()
-    q = agent.q(agent.history(obs, prev))[:, -1].float()
+    q = agent.q(agent.history(obs, prev)).float()  # [goal, step, action]
     seq = agent.history.seq
     maps = seq.attention(agent.history.embed(obs, prev)) if isinstance(seq, GPTEncoder) else []
     out: dict[str, Any] = {}
     for i, name in enumerate(GOALS):
-        entry: dict[str, Any] = {"q": [round(float(v), 4) for v in q[i]],
-                                 "turn": int(q[i].argmax())}
+        entry: dict[str, Any] = {"q": [round(float(v), 4) for v in q[i, -1]],
+                                 "turn": int(q[i, -1].argmax()),
+                                 "first_q": [round(float(v), 4) for v in q[i, 0]],
+                                 "first_action": int(q[i, 0].argmax())}
         if maps:
             entry["attn_oracle"] = [_sig3(w[i, :, -1, oracle].mean()) for w, _ in maps]
             entry["attn_self"] = [_sig3(w[i, :, -1, -1].mean()) for w, _ in maps]
@@ -96,11 +107,12 @@ def _oracle_step(env_id: str, T: int) -> int:
 
 
 def junction_readout(agent: SequenceAgent, env_id: str, T: int) -> dict[str, Any]:
-    """Per goal: ``q`` (the Q-values at ``J``, by action), ``turn`` (the greedy action there) and,
-    for GPT, per block (mean over heads) ``attn_oracle`` / ``attn_self`` (the junction step's
-    attention on the oracle step and on itself) and ``logit_oracle`` / ``logit_max`` (the
-    logit on the oracle and the row's largest, before any bound); and ``remembers``: whether
-    the greedy turn follows the goal."""
+    """Per goal: ``q`` (the Q-values at ``J``, by action), ``turn`` (the greedy action there),
+    ``first_q`` and ``first_action`` (the same at the first step, ``h_1 = o_1``) and, for GPT,
+    per block (mean over heads) ``attn_oracle`` / ``attn_self`` (the junction step's attention
+    on the oracle step and on itself) and ``logit_oracle`` / ``logit_max`` (the logit on the
+    oracle and the row's largest, before any bound); and ``remembers``: whether the greedy
+    turn follows the goal."""
     return _read(agent, *_inputs(agent, env_id, T), _oracle_step(env_id, T))
 
 
@@ -188,3 +200,61 @@ def junction_rows(results: ExperimentResults) -> list[dict[str, Any]]:
             row["logit_max"] = max(j[g]["logit_max"][0] for g in GOALS)
         rows.append(row | ({"relearn": j["relearn"]} if "relearn" in j else {}))
     return rows
+
+
+def credit_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
+    """One row per Active T-Maze run of ``results`` (``None`` skipped; a run that two sweeps
+    share counts once) whose ``runs.json`` holds the first-step readout: ``run_id, arm, T,
+    seed, success`` (final), ``remembers`` and ``relearn`` (at ``J``, as in
+    :func:`junction_rows`) and ``steps_left``: whether the greedy first action is ``LEFT``,
+    towards the oracle (the first observation shows no goal, so it is the same for both)."""
+    runs = {r.run_id: r for res in results if res is not None for r in res.runs}
+    rows = []
+    for r in sorted(runs.values(), key=lambda r: (r.arm.key, r.T, r.seed)):
+        j = r.meta.get("junction")
+        if r.meta["config"]["env"] != ACTIVE or not j or "first_action" not in j["up"]:
+            continue
+        rows.append({"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
+                     "success": r.meta["final_success"], "remembers": j["remembers"],
+                     "relearn": j.get("relearn"),
+                     "steps_left": all(j[g]["first_action"] == LEFT for g in GOALS)})
+    return rows
+
+
+def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
+    """:func:`credit_rows` as a table, a line per (arm, T): the runs, their mean final success,
+    how many remember the goal at ``J``, the most supervised updates that those that do not
+    need to relearn it (``-``: some do not within the probe's budget), and how many step left
+    first; then what the runs below ``solved`` lack, counted."""
+    lines = [f"{'':10s} {'runs':>4s} {'final':>6s} {'remember':>9s} {'relearn':>8s} "
+             f"{'left':>5s}"]
+    for arm in sorted({r["arm"] for r in rows}, key=lambda a: a.key):
+        lines.append(arm.label)
+        for T in sorted({r["T"] for r in rows if r["arm"] == arm}):
+            group = [r for r in rows if (r["arm"], r["T"]) == (arm, T)]
+            again = [r["relearn"] for r in group if not r["remembers"]]
+            most = "" if not again else "-" if None in again else str(max(again))
+            lines.append(f"  T = {T:<4d} {len(group):4d} "
+                         f"{np.mean([r['success'] for r in group]):6.2f} "
+                         f"{sum(r['remembers'] for r in group):9d} {most:>8s} "
+                         f"{sum(r['steps_left'] for r in group):5d}")
+    low = [r for r in rows if r["success"] < solved]
+    high = [r for r in rows if r["success"] >= solved]
+    right = [r for r in low if not r["steps_left"]]
+    text = [f"Of the {len(low)} runs that end below a final success of {solved:g}, "
+            f"{len(right)} do not step left first."]
+    if right:
+        keep = [r for r in right if r["remembers"]]
+        able = [r for r in right if not r["remembers"] and r["relearn"] is not None]
+        text.append(f"Of those, {len(keep)} remember the goal at the junction when led there "
+                    "along the optimal path" + (
+                        f", and {len(able)} more relearn it within "
+                        f"{max(r['relearn'] for r in able)} supervised updates"
+                        if able else "") + ".")
+        if len(keep) + len(able) == len(right):
+            text.append("Their networks can carry the goal to the junction; what they miss "
+                        "is the first step, whose reward comes only at the end.")
+    if high:
+        text.append(f"Of the {len(high)} runs at or above {solved:g}, "
+                    f"{sum(r['steps_left'] for r in high)} step left first.")
+    return "\n".join(lines) + "\n\n" + wrap(" ".join(text), indent="")
