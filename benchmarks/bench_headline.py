@@ -82,7 +82,7 @@ def print_first_success(label: str, logs: dict[str, list[dict[str, str]]]) -> No
     print(f"\nfirst greedy evaluation with success 1.0 ({label})")
     w = max(map(len, logs), default=3)
     print(f"{'run':<{w}} {'updates':>8} {'episodes':>9} {'train s':>8}   of updates, episodes")
-    for run_id, rows in sorted(logs.items()):
+    for run_id, rows in logs.items():
         hit, last = first_success(rows), rows[-1]
         total = f"{float(last['updates']):.0f}, {float(last['episodes']):.0f}"
         if hit is None:
@@ -92,10 +92,12 @@ def print_first_success(label: str, logs: dict[str, list[dict[str, str]]]) -> No
 
 
 def committed_logs(experiment: str, T: int | None = 50) -> dict[str, list[dict[str, str]]]:
-    """The logs of ``experiment``'s committed runs at ``T`` (every ``T`` if None)."""
+    """The logs of ``experiment``'s committed runs at ``T`` (every ``T`` if None), by ``T``,
+    then run id."""
+    runs = sorted(load_results(experiment, "full").runs, key=lambda r: (r.T, r.run_id))
     return {r.run_id: [dict(zip(r.log, map(str, row), strict=True)) for row in
                        zip(*r.log.values(), strict=True)]
-            for r in load_results(experiment, "full").runs if T is None or r.T == T}
+            for r in runs if T is None or r.T == T}
 
 
 def five_seeds(setting: str, T: int = 100) -> None:
