@@ -37,7 +37,7 @@ import torch
 from memrl_core.agents.common import SequenceAgent, autocast
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
-from memrl_core.experiments.results import ExperimentResults
+from memrl_core.experiments.results import ExperimentResults, RunResult
 from memrl_core.experiments.specs import ACTIVE
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
@@ -180,6 +180,13 @@ def readout_run(run_dir: str | Path) -> dict[str, Any]:
         torch.set_num_threads(threads)
 
 
+def _row(r: RunResult, j: dict[str, Any]) -> dict[str, Any]:
+    """The columns every probe table starts with: the run, its final success, and whether it
+    remembers the goal at ``J``."""
+    return {"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
+            "success": r.meta["final_success"], "remembers": j["remembers"]}
+
+
 def junction_rows(results: ExperimentResults) -> list[dict[str, Any]]:
     """One row per GPT run of ``results`` whose ``runs.json`` holds its junction readout:
     ``run_id, arm, T, seed, success`` (final), ``remembers``, the junction step's first-block
@@ -192,10 +199,8 @@ def junction_rows(results: ExperimentResults) -> list[dict[str, Any]]:
         j = r.meta.get("junction")
         if r.arm.encoder != "gpt" or not j:
             continue
-        row = {"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
-               "success": r.meta["final_success"], "remembers": j["remembers"],
-               "oracle": max(j[g]["attn_oracle"][0] for g in GOALS),
-               "self": min(j[g]["attn_self"][0] for g in GOALS)}
+        row = _row(r, j) | {"oracle": max(j[g]["attn_oracle"][0] for g in GOALS),
+                            "self": min(j[g]["attn_self"][0] for g in GOALS)}
         if "logit_max" in j["up"]:
             row["logit_max"] = max(j[g]["logit_max"][0] for g in GOALS)
         rows.append(row | ({"relearn": j["relearn"]} if "relearn" in j else {}))
@@ -214,10 +219,9 @@ def credit_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
         j = r.meta.get("junction")
         if r.meta["config"]["env"] != ACTIVE or not j or "first_action" not in j["up"]:
             continue
-        rows.append({"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
-                     "success": r.meta["final_success"], "remembers": j["remembers"],
-                     "relearn": j.get("relearn"),
-                     "steps_left": all(j[g]["first_action"] == LEFT for g in GOALS)})
+        rows.append(_row(r, j) | {
+            "relearn": j.get("relearn"),
+            "steps_left": all(j[g]["first_action"] == LEFT for g in GOALS)})
     return rows
 
 
