@@ -28,7 +28,7 @@ from memrl_core.page import FIGURE_DPI, FIGURE_WIDTH
 from memrl_core.stats import mean_ci95
 
 if TYPE_CHECKING:
-    from memrl_core.experiments.results import ExperimentResults
+    from memrl_core.experiments.results import ExperimentResults, RunResult
     from memrl_core.experiments.specs import Arm
 
 
@@ -189,6 +189,29 @@ def plot_learning_curves(ax: Axes, results: ExperimentResults, T: int,
     ax.set_ylabel(f"greedy {_metric_label(metric)}")
     ax.set_ylim(-1.05 if metric == "eval_return" else -0.05, 1.05)
     ax.set_title(f"{results.spec.task}, T = {T}")
+    ax.grid(alpha=0.3)
+
+
+def plot_seed_curves(ax: Axes, runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
+                     metric: str = "eval_success") -> None:
+    """Each run's learning curve on its own (``metric`` of the greedy policy against
+    episodes), a colour per seed, and the continuation of a run (a run of ``continued`` with
+    the same seed) dashed in its colour from where the run ended."""
+    if not runs:
+        raise ValueError("no runs to draw")
+    colors = dict(zip(sorted({r.seed for r in runs}), colormaps["tab10"].colors, strict=False))
+    for r in runs:
+        ax.plot(r.log["episodes"], r.log[metric], color=colors[r.seed], linewidth=1.2,
+                label=f"seed {r.seed}")
+    for c in continued:
+        if c.seed in colors:
+            end = max(r.log["episodes"].max() for r in runs if r.seed == c.seed)
+            on = c.log["episodes"] >= end
+            ax.plot(c.log["episodes"][on], c.log[metric][on], color=colors[c.seed],
+                    linewidth=1.2, linestyle="--", label=f"seed {c.seed}, continued")
+    ax.set_xlabel("episodes")
+    ax.set_ylabel(f"greedy {_metric_label(metric)}")
+    ax.set_ylim(-1.05 if metric == "eval_return" else -0.05, 1.05)
     ax.grid(alpha=0.3)
 
 

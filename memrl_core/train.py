@@ -20,6 +20,10 @@ ends with the same ``log.csv`` as an uninterrupted one, ``wall_s`` aside. That h
 each collection round ``i`` re-seeds its environments from ``(seed, i)`` and the checkpoint
 holds the networks, optimiser, replay, counters and the numpy/torch random states.
 
+A finished run can be continued to a larger episode budget in a new folder
+(:func:`continue_run`): the new folder starts as a copy of the finished one, and ``train`` goes
+on from its last episode.
+
 The loop (whole-episode replay, Sec. 5): rounds of ``num_envs`` episodes played together in a
 vector environment (``gymnasium.make_vec``; the T-Mazes step all of them in numpy), then
 ``updates_per_step`` gradient updates per environment step collected (paper: 0.25; an episode
@@ -474,6 +478,47 @@ def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> Tr
                     "hardware": _hardware(device), "command": sys.argv}
             atomic_write(meta_path, lambda p: p.write_text(json.dumps(meta, indent=2)))
         return _Run(config, horizon, device, run_dir).run(progress, state)
+
+
+def continue_run(source_dir: str | Path, config: TrainConfig, run_dir: str | Path) -> None:
+    """Make ``run_dir`` the continuation of the finished run in ``source_dir`` to the larger
+    episode budget of ``config``; :func:`train` on ``run_dir`` then trains on from the
+    source's last episode, and its log holds the source's rows first.
+
+    A continuation is the source run, then more episodes of the same loop: ``config`` must be
+    the source's config with a larger ``num_episodes``, and epsilon must have ended its decay
+    within the source's episodes (``epsilon_fraction * num_episodes`` at most the source's
+    ``num_episodes``), so that it goes on at its final value instead of rising again. Raises
+    ``ValueError`` naming the field otherwise, and :class:`RunDirError` if the source is not
+    finished. The files are written checkpoint first and ``config.json`` last (with
+    ``"continues"``: the source folder's name), so a killed call is simply made again.
+    """
+    source_dir, run_dir = Path(source_dir), Path(run_dir)
+    config.validate()
+    if not (source_dir / "done").exists():
+        raise RunDirError(f"{source_dir} is not a finished run (no done marker); train it first")
+    meta = read_json(source_dir / "config.json")
+    source = TrainConfig.from_json(meta["config"])
+    if config.num_episodes <= source.num_episodes:
+        raise ValueError(f"num_episodes must be > the source's {source.num_episodes} to "
+                         f"continue it, got {config.num_episodes}")
+    if not same_config(meta["config"], dataclasses.replace(config,
+                                                           num_episodes=source.num_episodes)):
+        raise ValueError(f"config must equal the config of {source_dir} but for num_episodes")
+    decay = getattr(config.agent_config(), "epsilon_fraction", 0.0) * config.num_episodes
+    if decay > source.num_episodes:
+        raise ValueError(f"num_episodes must be at most {source.num_episodes} / epsilon_fraction "
+                         f"for epsilon to have ended its decay by the source's end, got "
+                         f"{config.num_episodes}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with run_dir_lock(run_dir):
+        state = torch.load(source_dir / "checkpoint.pt", map_location="cpu", weights_only=False)
+        state["config"] = dataclasses.asdict(config)
+        atomic_write(run_dir / "checkpoint.pt", lambda p: torch.save(state, p))
+        log = (source_dir / "log.csv").read_bytes()
+        atomic_write(run_dir / "log.csv", lambda p: p.write_bytes(log))
+        meta = {**meta, "config": dataclasses.asdict(config), "continues": source_dir.name}
+        atomic_write(run_dir / "config.json", lambda p: p.write_text(json.dumps(meta, indent=2)))
 
 
 class _Run:

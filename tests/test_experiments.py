@@ -344,3 +344,73 @@ def test_runs_trained_before_are_saved_before_training_starts(tiny, tmp_path):
     meta = json.loads((tmp_path / "res" / "tiny" / "runs.json").read_text())
     assert list(meta["runs"]) == [first.run_id]
     assert (tmp_path / "res" / "tiny" / f"{first.run_id}.csv").exists()
+
+
+def test_reproduce_continues_a_run_after_training_its_source(tiny, tmp_path, monkeypatch):
+    """A spec that continues another trains the source run first (it is in no results
+    folder yet), then goes on from its last episode: the continued log starts with the
+    source's rows, and runs.json names the source."""
+    from memrl_core.train import read_log
+
+    more = ExperimentSpec(
+        name="tiny-more", title="tiny, continued", sweep="T", env=specs_module.PASSIVE,
+        algo="ddqn", arms=TINY.arms, quick=dataclasses.replace(TINY.quick, seeds=(1,),
+                                                                 num_episodes=40),
+        full=TINY.full, reference=0.5, reference_label="Markovian", label="more",
+        continues="tiny")
+    monkeypatch.setitem(EXPERIMENTS, "tiny-more", more)
+    assert reproduce(["tiny-more"], "quick", workers=1, results_root=tmp_path / "res",
+                     work_root=tmp_path / "work", log=lambda s: None) == []
+    run_id, source = "passive-more-T4-lstm-1l-s1", "passive-T4-lstm-1l-s1"
+    meta = json.loads((tmp_path / "res" / "tiny-more" / "runs.json").read_text())
+    assert list(meta["runs"]) == [run_id] and meta["runs"][run_id]["continues"] == source
+    rows = _read_csv(tmp_path / "res" / "tiny-more" / f"{run_id}.csv")
+    assert [float(r["episodes"]) for r in rows] == [0, 5, 10, 15, 20, 25, 30, 35, 40]
+    first = read_log(tmp_path / "work" / "quick" / source)  # 20 episodes, as in tiny
+    assert [float(r["eval_return"]) for r in rows[:5]] == [r["eval_return"] for r in first]
+    # a run the source's grid lacks is named before anything trains
+    EXPERIMENTS["tiny-more"] = dataclasses.replace(
+        more, quick=dataclasses.replace(more.quick, seeds=(7,)))
+    with pytest.raises(ValueError, match="no run of lstm-1l at 4 with seed 7"):
+        reproduce(["tiny-more"], "quick", workers=1, results_root=tmp_path / "res",
+                  work_root=tmp_path / "work", log=lambda s: None)
+
+
+def _curve(seed: int, success: list[float], every: int = 100) -> RunResult:
+    """A Passive T-Maze run of GPT at T = 100 evaluated every ``every`` episodes."""
+    episodes = np.arange(len(success), dtype=float) * every
+    log = {"episodes": episodes, "env_steps": 100.0 * episodes,
+           "eval_success": np.array(success, dtype=float)}
+    return RunResult(f"gpt-100-{seed}", specs_module.GPT_1_QK, 100, 100, seed, log, {})
+
+
+def test_milestones_are_the_first_walk_and_the_first_recall():
+    from memrl_core.experiments.results import milestones
+
+    m = milestones(_curve(0, [0, 0, 0.3, 0.5, 1.0, 0.9, 1.0]))
+    assert (m["walks"], m["remembers"], m["episodes"]) == (200, 400, 600)
+    m = milestones(_curve(1, [0, 0.45, 0.6, 0.5]))
+    assert (m["walks"], m["remembers"]) == (100, None)  # 0.6 < 0.95: a lucky guess
+    assert milestones(_curve(2, [0, 0, 0]))["walks"] is None
+    with pytest.raises(ValueError, match=r"solved must be in \(0.5, 1\]"):
+        milestones(_curve(0, [0]), solved=0.5)
+
+
+def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_remembered():
+    from memrl_core.experiments.verdicts import budget_text
+
+    fast = _curve(0, [0, 0.5, 1, 1, 1, 1, 1])  # walks at 100, remembers at 200
+    slow = _curve(1, [0, 0, 0.5, 0.5, 1, 1, 1])  # walks at 200, remembers at 400
+    late = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5])  # walks at 500 of 600: 100 left
+    text = " ".join(budget_text([fast, slow, late]).split())
+    assert "first remembered the goal 100 to 200 episodes after" in text
+    assert "Seed 2 first walked it at episode 500 and had 100 episodes left, fewer" in text
+    more = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1])  # remembers at 800
+    text = " ".join(budget_text([fast, slow, late], [more]).split())
+    assert "Trained on to 1100 episodes, it first remembers at episode 800, 300" in text
+    assert "what they lacked was episodes, not memory" in text
+    stuck = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
+    text = " ".join(budget_text([fast, slow, late], [stuck]).split())
+    assert "it still does not remember, and ends at 0.50" in text
+    assert "More episodes do not bring every run" in text
+    assert "Every run ends" in budget_text([fast, slow])

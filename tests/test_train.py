@@ -405,3 +405,49 @@ def test_killing_reproduce_ends_its_pool_workers(tmp_path):
     for w in left:  # do not leave them running if the test fails
         os.kill(w, signal.SIGKILL)
     assert not left, f"pool workers {left} outlived reproduce"
+
+
+def _constant_epsilon(**kw):
+    """A small LSTM run whose epsilon is 0.2 throughout: continuing it to a larger budget
+    then changes nothing that the first episodes saw."""
+    return small(encoder="lstm", agent={"epsilon_start": 0.2, "epsilon_end": 0.2}, **kw)
+
+
+def test_a_continued_run_is_the_run_trained_to_the_larger_budget(tmp_path):
+    """Continuing a finished 32-episode run to 64 episodes gives, row for row, the log of a
+    64-episode run trained in one go (each round re-seeds from the seed and its index, and
+    the checkpoint holds every other state)."""
+    from memrl_core.train import continue_run
+
+    train(_constant_epsilon(num_episodes=32), tmp_path / "source", progress=False)
+    continue_run(tmp_path / "source", _constant_epsilon(num_episodes=64), tmp_path / "more")
+    assert not (tmp_path / "more" / "done").exists()
+    meta = json.loads((tmp_path / "more" / "config.json").read_text())
+    assert meta["continues"] == "source" and meta["config"]["num_episodes"] == 64
+    log = train(_constant_epsilon(num_episodes=64), tmp_path / "more", progress=False).log
+    whole = train(_constant_epsilon(num_episodes=64), tmp_path / "whole", progress=False).log
+    assert [r["episodes"] for r in log] == [0, 16, 32, 48, 64]
+    assert _strip_wall(log) == _strip_wall(whole)
+    assert _strip_wall(log[:3]) == _strip_wall(read_log(tmp_path / "source"))
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"num_episodes": 32}, "num_episodes must be > the source's 32"),
+    ({"num_episodes": 64, "seed": 1}, "but for num_episodes"),
+    ({"num_episodes": 400}, r"at most 32 / epsilon_fraction"),  # 0.1 * 400 > 32
+])
+def test_a_continuation_that_is_not_one_is_refused(tmp_path, change, match):
+    from memrl_core.train import continue_run
+
+    train(small(encoder="lstm", num_episodes=32), tmp_path / "source", progress=False)
+    with pytest.raises(ValueError, match=match):
+        continue_run(tmp_path / "source", small(encoder="lstm", **change), tmp_path / "more")
+    assert not (tmp_path / "more").exists()
+
+
+def test_an_unfinished_run_is_not_continued(tmp_path):
+    from memrl_core.train import continue_run
+
+    (tmp_path / "source").mkdir()
+    with pytest.raises(RunDirError, match="not a finished run"):
+        continue_run(tmp_path / "source", small(num_episodes=64), tmp_path / "more")

@@ -124,6 +124,27 @@ def final_table(results: ExperimentResults, metric: str = "eval_success") -> lis
     return rows
 
 
+def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
+    """When the greedy policy of a Passive T-Maze run first did each half of the task.
+
+    ``walks``: the episode of the first evaluation with a success above 0 (to end on a goal
+    the agent must step right at each of the ``T - 1`` corridor steps, whatever it
+    remembers); ``remembers``: of the first at ``solved`` or more (a guess at the junction
+    ends on the goal half of the time, so 19 of 20 episodes by chance has probability
+    ``21 / 2^20``, about 2e-5); ``None`` where the run never did. With ``seed``, ``final`` (the
+    final success) and ``episodes`` (the run's last)."""
+    if not 0.5 < solved <= 1.0:
+        raise ValueError(f"solved must be in (0.5, 1], got {solved}")
+    success, episodes = run.log["eval_success"], run.log["episodes"]
+
+    def first(hit: np.ndarray) -> int | None:
+        return int(episodes[np.argmax(hit)]) if hit.any() else None
+
+    return {"seed": run.seed, "walks": first(success > 0), "remembers": first(success >= solved),
+            "final": final_performance(run.log, "eval_success"),
+            "episodes": int(episodes.max())}
+
+
 def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float]:
     """The experiment's score per arm: the fraction of its grid values that the arm *solves*,
     i.e. whose mean final success rate over seeds is at least ``threshold``."""

@@ -16,11 +16,15 @@ finishes, its log is copied to ``results/<experiment>/<run-id>.csv`` of every ex
 uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results`), with, for
 the T-Mazes, what the final agent reads at the junction (:mod:`.junction`). :func:`refresh`
 rewrites those records from the finished run folders without training.
+
+A run of an experiment that continues another (``ExperimentSpec.continues``) starts from the
+other's finished run of the same arm, grid value and seed, which is trained first if need be.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -42,6 +46,7 @@ from memrl_core.train import (
     TrainConfig,
     atomic_write,
     check_run_dir,
+    continue_run,
     read_json,
     read_log,
     run_dir_lock,
@@ -65,15 +70,22 @@ def read_cpu_s(run_dir: Path) -> float | None:
     return float(cpu_s)
 
 
-def train_run(config: dict[str, Any], run_dir: str) -> float:
+def train_run(config: dict[str, Any], run_dir: str,
+              source: tuple[dict[str, Any], str] | None = None) -> float:
     """Train (or resume) one run in this process; return the CPU seconds it used here, also
-    added to ``run_dir/cpu_s.json`` (summed over the calls that returned).
+    added to ``run_dir/cpu_s.json`` (summed over the calls that returned). A run that
+    continues another (``source``: that run's config and folder) starts, when its folder is
+    new, from the finished source, which is trained first if it is not (its CPU seconds are
+    its own).
 
     The run folder's lock (:func:`~memrl_core.train.run_dir_lock`) is awaited, not refused: a
     worker left over from a killed ``reproduce`` finishes the run first."""
     folder = Path(run_dir)
     folder.mkdir(parents=True, exist_ok=True)
     with run_dir_lock(folder, wait=True):
+        if source is not None and not (folder / "config.json").exists():
+            train_run(*source)
+            continue_run(source[1], TrainConfig.from_json(config), folder)
         t0 = time.process_time()
         train(TrainConfig.from_json(config), folder, progress=False)
         used = time.process_time() - t0
@@ -91,7 +103,8 @@ def _run_meta(run: RunSpec, run_dir: Path) -> dict[str, Any]:
             "cpu_s": read_cpu_s(run_dir),
             "final_success": final_performance(_columns(log), "eval_success"),
             "final_return": final_performance(_columns(log), "eval_return"),
-            "junction": readout_run(run_dir) if run.env in (PASSIVE, ACTIVE) else None}
+            "junction": readout_run(run_dir) if run.env in (PASSIVE, ACTIVE) else None,
+            **({"continues": saved["continues"]} if "continues" in saved else {})}
 
 
 def refresh(experiment: str, budget: str = "full", results_root: Path | None = None,
@@ -246,7 +259,11 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
 
     with executor as runner:
         for rid in todo:
-            runner.submit(rid, train_run, dataclasses.asdict(runs[rid].config()), work / rid)
+            source = runs[rid].source
+            fn = train_run if source is None else functools.partial(
+                train_run, source=(dataclasses.asdict(source.config()),
+                                   str(work / source.run_id)))
+            runner.submit(rid, fn, dataclasses.asdict(runs[rid].config()), work / rid)
         for outcome in runner.as_finished(total=len(runs), done=len(runs) - len(todo)):
             if outcome.error is not None:
                 failed.append(outcome.run_id)

@@ -40,7 +40,9 @@ memory sweep at the chosen schedule (8 updates of 32 episodes per episode, learn
 (:data:`GPT_1_QK`): without a bound, the junction step of the runs that stayed at 0.5 put all
 its attention on itself and none on the oracle (``experiments.junction``); a soft cap
 (:data:`GPT_1_CAPPED`, ``passive-long-cap``) saturates instead and leaves some runs with
-uniform attention.
+uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) trains the
+``T = 100`` runs of ``passive-long`` on to twice the episodes, for the seeds where a run ended
+below 0.95.
 """
 
 from __future__ import annotations
@@ -199,6 +201,8 @@ class RunSpec:
     seed: int
     budget_name: str
     train: Pairs
+    source: RunSpec | None = None
+    """The run this one continues (:attr:`ExperimentSpec.continues`), else ``None``."""
 
     @property
     def env(self) -> str:
@@ -208,13 +212,18 @@ class RunSpec:
         return TrainConfig(**dict(self.train), model=self.arm.model(), seed=self.seed,
                            device="cpu", threads=1)
 
+    def updates_per_episode(self) -> float:
+        """Gradient updates per episode collected: the budget's ``updates_per_episode``, or
+        ``updates_per_step`` times the ``T`` steps of an episode."""
+        c = self.config()
+        return c.updates_per_episode or c.updates_per_step * self.T
+
     def cost(self) -> float:
         """A rough relative cost, for scheduling the longest runs first: the run's updates,
         each on sequences of ``T`` steps (or its training context) through ``layers``
         layers, a GPT layer costing about 2.5 LSTM layers (as measured here)."""
         c = self.config()
-        per_episode = c.updates_per_episode or c.updates_per_step * self.T
-        updates = (c.num_episodes * per_episode if c.num_episodes
+        updates = (c.num_episodes * self.updates_per_episode() if c.num_episodes
                    else c.env_steps * c.updates_per_step)
         per_layer = 1.0 if self.arm.encoder == "lstm" else 2.5
         return updates * (c.context or self.T) * per_layer * self.arm.layers
@@ -237,7 +246,9 @@ class ExperimentSpec:
     """One figure: the task (``env``; ``None`` when the sweep is over tasks), the algorithm,
     the swept variable, the arms, a reference line, and the ``quick``/``full`` budgets.
     ``label`` tags the run ids of a spec whose runs differ from another's with the same
-    names (a study setting, an ablated temperature)."""
+    names (a study setting, an ablated temperature). ``continues`` names the experiment whose
+    runs (same arm, grid value and seed, at the same budget's name) this one's continue to a
+    larger ``num_episodes`` (:func:`~memrl_core.train.continue_run`)."""
 
     name: str
     title: str
@@ -251,6 +262,7 @@ class ExperimentSpec:
     reference_label: str
     agent: Pairs = field(default=(("bf16", True),))
     label: str = ""
+    continues: str = ""
 
     def __post_init__(self) -> None:
         if self.sweep not in SWEEPS:
@@ -290,8 +302,16 @@ class ExperimentSpec:
             train.update(horizon=T, context=CONTEXT)
         tag = f"-{self.label}" if self.label else ""
         run_id = f"{TASK_KEYS[env]}{tag}{point}-{arm.key}-s{seed}"
+        source = None
+        if self.continues:
+            of = get_experiment(self.continues)
+            grid = of.budget(budget)
+            if arm not in of.arms or value not in grid.grid or seed not in grid.seeds:
+                raise ValueError(f"{self.name} continues {of.name}, whose {budget} budget has "
+                                 f"no run of {arm.key} at {value} with seed {seed}")
+            source = of.run(budget, arm, value, seed)
         return RunSpec(self.name, run_id, value, T, arm, seed, budget,
-                       tuple({"env": env, **train}.items()))
+                       tuple({"env": env, **train}.items()), source)
 
     def runs(self, budget: str) -> list[RunSpec]:
         """The table of runs at ``budget``: arms x grid x seeds, in that order."""
@@ -379,6 +399,17 @@ PASSIVE_LONG = _tmaze(
     "Memory at longer T: Passive T-Maze, 8 updates per episode (paper's Figs. 2 left and 3)",
     PASSIVE, (LSTM, GPT_1_QK), _k8((20, 30, 50, 100, 200)), agent=_K8_AGENT, label="k8")
 """The memory sweep at the protocol the study chose (module docstring): ``T`` up to 200."""
+PASSIVE_LONG_CONTINUED = dataclasses.replace(
+    _tmaze("passive-long-continued",
+           "Passive T-Maze at T = 100: the seeds of passive-long where a run ended below "
+           "0.95, continued from 2000 to 4000 episodes",
+           PASSIVE, (LSTM, GPT_1_QK),
+           dataclasses.replace(_k8((100,)), seeds=(3, 4), num_episodes=4000),
+           agent=_K8_AGENT, label="k8-cont"),
+    quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long")
+"""The budget test of :data:`PASSIVE_LONG`: its runs at ``T = 100`` of the seeds where a run of
+either arm ended below a final success of 0.95 (chapter 06 checks that no such run is left
+out), trained on at the same protocol, epsilon staying at ``1/T``, to twice the episodes."""
 PASSIVE_LONG_RATIO = _tmaze(
     "passive-long-ratio",
     "The paper's update ratio at the episodes of passive-long: Passive T-Maze, 0.25 updates "
@@ -496,6 +527,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
            ACTIVE, (GPT_1, GPT_2, GPT_4), _ACTIVE_300),
     *PROTOCOL_STUDY,
     PASSIVE_LONG,
+    PASSIVE_LONG_CONTINUED,
     PASSIVE_LONG_CAP,
     PASSIVE_LONG_RATIO,
     ACTIVE_LONG,

@@ -34,7 +34,13 @@ from enum import Enum
 from pathlib import Path
 
 from memrl_core.experiments.occlusion import summary_table
-from memrl_core.experiments.results import ExperimentResults, final_table, load_results
+from memrl_core.experiments.results import (
+    ExperimentResults,
+    RunResult,
+    final_table,
+    load_results,
+    milestones,
+)
 from memrl_core.experiments.specs import (
     GPT_1,
     GPT_1_QK,
@@ -311,6 +317,57 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
                     f"The 95% intervals do not overlap at {len(differ)} of {shared} shared "
                     "points: " + ", ".join(differ) + ".")
     return "\n".join([*lines, textwrap.fill(verdict_line, width)])
+
+
+def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
+                solved: float = 0.95, width: int = 76) -> str:
+    """Whether the runs of one arm at one ``T`` of Passive T-Maze that end below ``solved``
+    ran out of episodes: a line per seed with its :func:`~.results.milestones`, then, for each
+    such run, how many episodes it had left after it first walked the corridor beside how many
+    the runs that came to remember took from there, and what its continuation (a run of
+    ``continued`` with the same seed) did with more episodes."""
+    ms = [milestones(r, solved) for r in runs]
+    lines = [f"{'seed':>4s} {'walks':>6s} {'remembers':>9s} {'final':>6s} {'of':>5s}"]
+    for m in ms:
+        walks, remembers = ("-" if v is None else v for v in (m["walks"], m["remembers"]))
+        lines.append(f"{m['seed']:4d} {walks:>6} {remembers:>9} "
+                     f"{m['final']:6.2f} {m['episodes']:5d}")
+    low = [m for m in ms if m["final"] < solved]
+    if not low:
+        return "\n".join(lines) + "\n\n" + textwrap.fill(
+            f"Every run ends at a final success of {solved:g} or more.", width)
+    gaps = [m["remembers"] - m["walks"] for m in ms
+            if m["final"] >= solved and None not in (m["walks"], m["remembers"])]
+    text = []
+    if gaps:
+        text.append(f"The {len(gaps)} runs that end at {solved:g} or more first remembered "
+                    f"the goal {min(gaps)} to {max(gaps)} episodes after they first walked "
+                    "the corridor.")
+    later = {r.seed: milestones(r, solved) for r in continued}
+    for m in low:
+        if m["walks"] is None:
+            text.append(f"Seed {m['seed']} never walked the whole corridor in its "
+                        f"{m['episodes']} episodes.")
+        else:
+            left = m["episodes"] - m["walks"]
+            text.append(f"Seed {m['seed']} first walked it at episode {m['walks']} and had "
+                        f"{left} episodes left" + (
+                            "" if not gaps else f", {'fewer' if left < max(gaps) else 'no fewer'}"
+                            f" than the slowest of those needed") + ".")
+        c = later.get(m["seed"])
+        if c is not None:
+            text.append(f"Trained on to {c['episodes']} episodes, it " + (
+                f"first remembers at episode {c['remembers']}, "
+                f"{c['remembers'] - (c['walks'] or 0)} after it first walked, and ends at "
+                f"{c['final']:.2f}." if c["remembers"] is not None else
+                f"still does not remember, and ends at {c['final']:.2f}."))
+    on = [later[m["seed"]] for m in low if m["seed"] in later]
+    if len(on) == len(low):
+        text.append("Given more episodes, every run that fell short remembers: what they "
+                    "lacked was episodes, not memory." if all(
+                        c["final"] >= solved for c in on) else
+                    "More episodes do not bring every run that fell short to remember.")
+    return "\n".join(lines) + "\n\n" + textwrap.fill(" ".join(text), width)
 
 
 def occlusion_estimates(results: ExperimentResults,
