@@ -118,13 +118,17 @@ def agent_help() -> str:
 def _train(p: argparse.ArgumentParser) -> Runner:
     from memrl_core.agents import ALGOS
     from memrl_core.models import ModelConfig
-    from memrl_core.train import TrainConfig, train
+    from memrl_core.train import TrainConfig, continue_run, train
 
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = agent_help()
     p.add_argument("--run-dir", type=Path, required=True,
                    help="run folder (config.json, log.csv, checkpoint.pt, done)")
     p.add_argument("--no-progress", action="store_true", help="no tqdm progress bar")
+    p.add_argument("--continue-from", type=Path, default=None, metavar="RUN_DIR",
+                   help="a finished run folder to start from when --run-dir is new: the same "
+                        "options with a larger --num-episodes train it on from its last "
+                        "episode (default: none)")
     for owner in (TrainConfig, ModelConfig):  # the model's options, flattened: --encoder, ...
         hints = typing.get_type_hints(owner)
         for f in dataclasses.fields(owner):
@@ -160,6 +164,8 @@ def _train(p: argparse.ArgumentParser) -> Runner:
                 raise ValueError(f"--agent expects KEY=VALUE, got {item!r}")
             agent[key] = _parse_agent_value(ALGOS[kwargs["algo"]][1], key, raw)
         config = TrainConfig(**kwargs, model=model, agent=agent)
+        if args.continue_from is not None and not (args.run_dir / "config.json").exists():
+            continue_run(args.continue_from, config, args.run_dir)
         result = train(config, args.run_dir, progress=not args.no_progress)
         final = result.final
         print(f"{result.run_dir}: episodes {int(final['episodes'])}, "

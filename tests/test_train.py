@@ -451,3 +451,18 @@ def test_an_unfinished_run_is_not_continued(tmp_path):
     (tmp_path / "source").mkdir()
     with pytest.raises(RunDirError, match="not a finished run"):
         continue_run(tmp_path / "source", small(num_episodes=64), tmp_path / "more")
+
+
+def test_the_cli_continues_a_finished_run_given_the_same_options(tmp_path):
+    first = [a if a != "80" else "32" for a in _cli_args(tmp_path / "source")]
+    subprocess.run(first, check=True, cwd=ROOT, capture_output=True)
+    more = [a if a != "80" else "64" for a in _cli_args(tmp_path / "more")]
+    subprocess.run([*more, "--continue-from", str(tmp_path / "source")], check=True, cwd=ROOT,
+                   capture_output=True)
+    log = read_log(tmp_path / "more")
+    assert [r["episodes"] for r in log] == [0, 16, 32, 48, 64]
+    assert _strip_wall(log[:3]) == _strip_wall(read_log(tmp_path / "source"))
+    bad = [a if a != "80" else "16" for a in _cli_args(tmp_path / "less")]
+    out = subprocess.run([*bad, "--continue-from", str(tmp_path / "source")], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert out.returncode != 0 and "num_episodes must be > the source's 32" in out.stderr
