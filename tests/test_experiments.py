@@ -384,33 +384,33 @@ def _curve(seed: int, success: list[float], every: int = 100) -> RunResult:
     return RunResult(f"gpt-100-{seed}", specs_module.GPT_1_QK, 100, 100, seed, log, {})
 
 
-def test_milestones_are_the_first_walk_and_the_first_recall():
+def test_milestones_are_the_first_walk_and_the_first_solve():
     from memrl_core.experiments.results import milestones
 
     m = milestones(_curve(0, [0, 0, 0.3, 0.5, 1.0, 0.9, 1.0]))
-    assert (m["walks"], m["remembers"], m["episodes"]) == (200, 400, 600)
+    assert (m["walks"], m["solves"], m["episodes"]) == (200, 400, 600)
     m = milestones(_curve(1, [0, 0.45, 0.6, 0.5]))
-    assert (m["walks"], m["remembers"]) == (100, None)  # 0.6 < 0.95: a lucky guess
+    assert (m["walks"], m["solves"]) == (100, None)  # 0.6 < 0.95: a lucky guess
     assert milestones(_curve(2, [0, 0, 0]))["walks"] is None
     with pytest.raises(ValueError, match=r"solved must be in \(0.5, 1\]"):
         milestones(_curve(0, [0]), solved=0.5)
 
 
-def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_remembered():
+def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_solved():
     from memrl_core.experiments.verdicts import budget_text
 
-    fast = _curve(0, [0, 0.5, 1, 1, 1, 1, 1])  # walks at 100, remembers at 200
-    slow = _curve(1, [0, 0, 0.5, 0.5, 1, 1, 1])  # walks at 200, remembers at 400
+    fast = _curve(0, [0, 0.5, 1, 1, 1, 1, 1])  # walks at 100, solves at 200
+    slow = _curve(1, [0, 0, 0.5, 0.5, 1, 1, 1])  # walks at 200, solves at 400
     late = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5])  # walks at 500 of 600: 100 left
     text = " ".join(budget_text([fast, slow, late]).split())
-    assert "first remembered the goal 100 to 200 episodes after" in text
+    assert "first solved the task 100 to 200 episodes after" in text
     assert "Seed 2 first walked it at episode 500 and had 100 episodes left, fewer" in text
-    more = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1])  # remembers at 800
+    more = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1])  # solves at 800
     text = " ".join(budget_text([fast, slow, late], [more]).split())
-    assert "Trained on to 1100 episodes, it first remembers at episode 800, 300" in text
-    assert "what they lacked was episodes, not memory" in text
+    assert "Trained on to 1100 episodes, it first solves it at episode 800, 300" in text
+    assert "ends at 0.95 or more: what they lacked was episodes" in text
     stuck = _curve(2, [0, 0, 0, 0, 0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5])
     text = " ".join(budget_text([fast, slow, late], [stuck]).split())
-    assert "it still does not remember, and ends at 0.50" in text
-    assert "More episodes do not bring every run" in text
+    assert "it still does not solve it, and ends at 0.50" in text
+    assert "More episodes do not bring every run that fell short to 0.95" in text
     assert "Every run ends" in budget_text([fast, slow])

@@ -130,6 +130,30 @@ def test_the_first_step_readout_is_the_action_the_agent_plays(encoder):
     assert clear >= 2
 
 
+@pytest.mark.parametrize("env_id", [PASSIVE, ACTIVE])
+def test_where_the_greedy_walk_leaves_the_optimal_one_is_where_the_agent_does(env_id):
+    """``leaves`` comes from the optimal history of each goal read at once; the agent playing
+    step by step leaves the optimal walk at that same step in every episode of that goal (up
+    to there its history is the optimal one), or never, and then ends at J."""
+    T = 8
+    envs = gym.make_vec(env_id, 8, T=T)
+    later = 0
+    for encoder in ("lstm", "gpt"):
+        cfg = TrainConfig(env=env_id, T=T, model=ModelConfig(encoder=encoder), num_episodes=1)
+        for seed in range(6):
+            torch.manual_seed(seed)
+            agent = make_agent(cfg, envs.single_observation_space, envs.single_action_space,
+                               T, "cpu")
+            out = junction_readout(agent, env_id, T)
+            for e in play(agent, envs, seed, greedy=True):
+                goal = "up" if e["obs"][1 if env_id == ACTIVE else 0][1] > 0 else "down"
+                walk = optimal_history(env_id, T, 1.0 if goal == "up" else -1.0)[1]
+                off = np.flatnonzero(np.asarray(e["actions"][:-1]) != walk)
+                assert out[goal]["leaves"] == (int(off[0]) + 1 if off.size else None)
+                later += out[goal]["leaves"] is None or out[goal]["leaves"] > 1
+    assert later > 0  # not only agents that leave at the first step
+
+
 def _run(arm, T, seed, success, remembers, relearned, first):
     turn = {"up": UP, "down": DOWN} if remembers else {"up": UP, "down": UP}
     junction = {g: {"turn": turn[g], "first_action": first} for g in ("up", "down")}
@@ -173,3 +197,29 @@ def test_credit_rows_and_text_count_what_the_runs_lack():
         "path, and 1 more relearn it within 100 supervised updates." in words
     assert "Their networks can carry" not in words  # one never relearns it
     assert words.endswith("Of the 2 runs at or above 0.9, 2 step left first.")
+
+
+def test_walk_text_counts_the_runs_whose_memory_turns_them_early():
+    """Three hand-made readouts at T = 100: one remembers and walks both goals to J, one
+    remembers but turns early when the goal is up, one does not remember; a readout of an
+    older probe (no ``leaves``) is left out."""
+    from memrl_core.experiments.junction import walk_text
+
+    def run(arm, seed, remembers, leaves, relearned=0):
+        j = {g: {"turn": UP if g == "up" or not remembers else DOWN} for g in ("up", "down")}
+        for g, t in zip(("up", "down"), leaves or (), strict=False):
+            j[g]["leaves"] = t
+        j |= {"remembers": remembers, "relearn": relearned}
+        meta = {"config": {"env": PASSIVE}, "final_success": 1.0 if leaves == (None, None)
+                else 0.5, "junction": j}
+        return RunResult(f"passive-x-T100-{arm.key}-s{seed}", arm, 100, 100, seed, {}, meta)
+
+    res = ExperimentResults(get_experiment("passive-long"), "full", [
+        run(LSTM, 0, True, (None, None)), run(LSTM, 1, True, (94, None)),
+        run(GPT_2_QK, 0, False, (None, None), relearned=550), run(LSTM, 2, True, None)], {})
+    text = walk_text(res)
+    lines = text.splitlines()
+    assert len([ln for ln in lines if ln.startswith("x-T100")]) == 3
+    assert any(ln.startswith("x-T100-lstm-1l-s1") and ln.endswith("94, -") for ln in lines)
+    assert any("550" in ln for ln in lines if ln.startswith("x-T100-gpt"))
+    assert "1 of these runs remember the goal at the junction and still" in " ".join(lines)

@@ -79,9 +79,11 @@ def _inputs(agent: SequenceAgent, env_id: str, T: int) -> tuple[torch.Tensor, to
 
 
 @torch.no_grad()
-def _read(agent: SequenceAgent, obs: torch.Tensor, prev: torch.Tensor,
-          oracle: int) -> dict[str, Any]:
-    """:func:`junction_readout` on the inputs of :func:`_inputs`; ``oracle``: the oracle's step."""
+def _read(agent: SequenceAgent, obs: torch.Tensor, prev: torch.Tensor, oracle: int,
+          walk: np.ndarray | None = None) -> dict[str, Any]:
+    """:func:`junction_readout` on the inputs of :func:`_inputs`; ``oracle``: the oracle's step;
+    ``walk``: the optimal actions ``[goal, T - 1]`` before ``J``, to find where the greedy
+    policy leaves them."""
     agent.eval()
     q = agent.q(agent.history(obs, prev)).float()  # [goal, step, action]
     seq = agent.history.seq
@@ -92,6 +94,9 @@ def _read(agent: SequenceAgent, obs: torch.Tensor, prev: torch.Tensor,
                                  "turn": int(q[i, -1].argmax()),
                                  "first_q": [round(float(v), 4) for v in q[i, 0]],
                                  "first_action": int(q[i, 0].argmax())}
+        if walk is not None:
+            off = np.flatnonzero(q[i, :-1].argmax(-1).cpu().numpy() != walk[i])
+            entry["leaves"] = int(off[0]) + 1 if off.size else None
         if maps:
             entry["attn_oracle"] = [_sig3(w[i, :, -1, oracle].mean()) for w, _ in maps]
             entry["attn_self"] = [_sig3(w[i, :, -1, -1].mean()) for w, _ in maps]
@@ -108,12 +113,16 @@ def _oracle_step(env_id: str, T: int) -> int:
 
 def junction_readout(agent: SequenceAgent, env_id: str, T: int) -> dict[str, Any]:
     """Per goal: ``q`` (the Q-values at ``J``, by action), ``turn`` (the greedy action there),
-    ``first_q`` and ``first_action`` (the same at the first step, ``h_1 = o_1``) and, for GPT,
+    ``first_q`` and ``first_action`` (the same at the first step, ``h_1 = o_1``), ``leaves``
+    (the first step ``t < T`` where the greedy action is not the optimal walk's, ``None`` if
+    none: the greedy episode of that goal is then the optimal history, and it ends on the goal
+    exactly when ``turn`` follows it) and, for GPT,
     per block (mean over heads) ``attn_oracle`` / ``attn_self`` (the junction step's attention
     on the oracle step and on itself) and ``logit_oracle`` / ``logit_max`` (the logit on the
     oracle and the row's largest, before any bound); and ``remembers``: whether the greedy
     turn follows the goal."""
-    return _read(agent, *_inputs(agent, env_id, T), _oracle_step(env_id, T))
+    walk = np.stack([optimal_history(env_id, T, goal)[1] for goal in GOALS.values()])
+    return _read(agent, *_inputs(agent, env_id, T), _oracle_step(env_id, T), walk)
 
 
 def relearn(agent: SequenceAgent, env_id: str, T: int, max_updates: int = 1000,
@@ -262,3 +271,30 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
         text.append(f"Of the {len(high)} runs at or above {solved:g}, "
                     f"{sum(r['steps_left'] for r in high)} step left first.")
     return "\n".join(lines) + "\n\n" + wrap(" ".join(text), indent="")
+
+
+def walk_text(results: ExperimentResults) -> str:
+    """What each run of ``results`` whose readout has ``leaves`` does with the goal: a line per
+    run with its final success, whether it remembers the goal at ``J``, the supervised updates
+    it needs to relearn it, and per goal the step where its greedy walk leaves the optimal one
+    (``-``: it walks to ``J``); then the runs that remember the goal at ``J`` but, for some goal,
+    leave the walk before it, counted: their memory is there, and it turns them too early."""
+    lines = [f"{'run':30s} {'final':>5s} {'remembers':>9s} {'relearn':>7s} "
+             f"{'leaves (up, down)':>17s}"]
+    early = []
+    for r in sorted(results.runs, key=lambda r: (r.T, r.arm.key, r.seed)):
+        j = r.meta.get("junction")
+        if not j or "leaves" not in j["up"]:
+            continue
+        leaves = [j[g]["leaves"] for g in GOALS]
+        again = j.get("relearn")
+        lines.append(f"{r.run_id.removeprefix('passive-'):30s} {r.meta['final_success']:5.2f} "
+                     f"{str(j['remembers']):>9s} {'-' if again is None else again:>7} "
+                     f"{', '.join('-' if t is None else str(t) for t in leaves):>17s}")
+        if j["remembers"] and any(t is not None for t in leaves):
+            early.append(r)
+    text = (f"{len(early)} of these runs remember the goal at the junction and still, for one "
+            "goal, leave the walk before reaching it: the goal they carry turns them early."
+            if early else "No run that remembers the goal at the junction leaves the walk "
+            "before it.")
+    return "\n".join(lines) + "\n\n" + wrap(text, indent="")

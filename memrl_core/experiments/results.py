@@ -125,14 +125,15 @@ def final_table(results: ExperimentResults, metric: str = "eval_success") -> lis
 
 
 def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
-    """When the greedy policy of a Passive T-Maze run first did each half of the task.
+    """When the greedy policy of a Passive T-Maze run first walked the corridor, and when it
+    first solved the task, which needs memory as well.
 
     ``walks``: the episode of the first evaluation with a success above 0 (to end on a goal
-    the agent must step right at each of the ``T - 1`` corridor steps, whatever it
-    remembers); ``remembers``: of the first at ``solved`` or more (a guess at the junction
-    ends on the goal half of the time, so 19 of 20 episodes by chance has probability
-    ``21 / 2^20``, about 2e-5); ``None`` where the run never did. With ``seed``, ``final`` (the
-    final success) and ``episodes`` (the run's last)."""
+    the agent must step right at each of the ``T - 1`` corridor steps); ``solves``: of the
+    first at ``solved`` or more (a guess at the junction ends on the goal half of the time, so
+    19 of 20 episodes by chance has probability ``21 / 2^20``, about 2e-5); ``None`` where the
+    run never did. With ``seed``, ``final`` (the final success) and ``episodes`` (the run's
+    last)."""
     if not 0.5 < solved <= 1.0:
         raise ValueError(f"solved must be in (0.5, 1], got {solved}")
     success, episodes = run.log["eval_success"], run.log["episodes"]
@@ -140,7 +141,7 @@ def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
     def first(hit: np.ndarray) -> int | None:
         return int(episodes[np.argmax(hit)]) if hit.any() else None
 
-    return {"seed": run.seed, "walks": first(success > 0), "remembers": first(success >= solved),
+    return {"seed": run.seed, "walks": first(success > 0), "solves": first(success >= solved),
             "final": final_performance(run.log, "eval_success"),
             "episodes": int(episodes.max())}
 

@@ -324,25 +324,25 @@ def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
     """Whether the runs of one arm at one ``T`` of Passive T-Maze that end below ``solved``
     ran out of episodes: a line per seed with its :func:`~.results.milestones`, then, for each
     such run, how many episodes it had left after it first walked the corridor beside how many
-    the runs that came to remember took from there, and what its continuation (a run of
+    the runs that solved the task took from there, and what its continuation (a run of
     ``continued`` with the same seed) did with more episodes."""
     ms = [milestones(r, solved) for r in runs]
-    lines = [f"{'seed':>4s} {'walks':>6s} {'remembers':>9s} {'final':>6s} {'of':>5s}"]
+    lines = [f"{'seed':>4s} {'walks':>6s} {'solves':>6s} {'final':>6s} {'of':>5s}"]
     for m in ms:
-        walks, remembers = ("-" if v is None else v for v in (m["walks"], m["remembers"]))
-        lines.append(f"{m['seed']:4d} {walks:>6} {remembers:>9} "
+        walks, solves = ("-" if v is None else v for v in (m["walks"], m["solves"]))
+        lines.append(f"{m['seed']:4d} {walks:>6} {solves:>6} "
                      f"{m['final']:6.2f} {m['episodes']:5d}")
     low = [m for m in ms if m["final"] < solved]
     if not low:
         return "\n".join(lines) + "\n\n" + textwrap.fill(
             f"Every run ends at a final success of {solved:g} or more.", width)
-    gaps = [m["remembers"] - m["walks"] for m in ms
-            if m["final"] >= solved and None not in (m["walks"], m["remembers"])]
+    gaps = [m["solves"] - m["walks"] for m in ms
+            if m["final"] >= solved and None not in (m["walks"], m["solves"])]
     text = []
     if gaps:
-        text.append(f"The {len(gaps)} runs that end at {solved:g} or more first remembered "
-                    f"the goal {min(gaps)} to {max(gaps)} episodes after they first walked "
-                    "the corridor.")
+        text.append(f"The {len(gaps)} runs that end at {solved:g} or more first solved the "
+                    f"task {min(gaps)} to {max(gaps)} episodes after they first walked the "
+                    "corridor.")
     later = {r.seed: milestones(r, solved) for r in continued}
     for m in low:
         if m["walks"] is None:
@@ -357,16 +357,16 @@ def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
         c = later.get(m["seed"])
         if c is not None:
             text.append(f"Trained on to {c['episodes']} episodes, it " + (
-                f"first remembers at episode {c['remembers']}, "
-                f"{c['remembers'] - (c['walks'] or 0)} after it first walked, and ends at "
-                f"{c['final']:.2f}." if c["remembers"] is not None else
-                f"still does not remember, and ends at {c['final']:.2f}."))
+                f"first solves it at episode {c['solves']}, "
+                f"{c['solves'] - (c['walks'] or 0)} after it first walked, and ends at "
+                f"{c['final']:.2f}." if c["solves"] is not None else
+                f"still does not solve it, and ends at {c['final']:.2f}."))
     on = [later[m["seed"]] for m in low if m["seed"] in later]
     if len(on) == len(low):
-        text.append("Given more episodes, every run that fell short remembers: what they "
-                    "lacked was episodes, not memory." if all(
+        text.append("Given more episodes, every run that fell short ends at "
+                    f"{solved:g} or more: what they lacked was episodes." if all(
                         c["final"] >= solved for c in on) else
-                    "More episodes do not bring every run that fell short to remember.")
+                    f"More episodes do not bring every run that fell short to {solved:g}.")
     return "\n".join(lines) + "\n\n" + textwrap.fill(" ".join(text), width)
 
 
