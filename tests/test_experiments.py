@@ -414,3 +414,14 @@ def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_solved():
     assert "it still does not solve it, and ends at 0.50" in text
     assert "More episodes do not bring every run that fell short to 0.95" in text
     assert "Every run ends" in budget_text([fast, slow])
+
+
+def test_milestone_table_spans_the_seeds_that_got_there():
+    from memrl_core.experiments.verdicts import milestone_table
+
+    runs = [_curve(0, [0, 0.5, 1, 1]), _curve(1, [0, 0, 0.5, 0.5]), _curve(2, [0, 0, 0, 1])]
+    res = ExperimentResults(get_experiment("passive-long"), "full", runs, {})
+    lines = milestone_table(res).splitlines()
+    # walks at 100, 200, 300; solves at 200 and 300, seed 1 never
+    assert "  T = 100         100-300 (3/3)      200-300 (2/3)" in lines
+    assert "LSTM" not in lines  # no runs of it

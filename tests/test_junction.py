@@ -222,4 +222,4 @@ def test_walk_text_counts_the_runs_whose_memory_turns_them_early():
     assert len([ln for ln in lines if ln.startswith("x-T100")]) == 3
     assert any(ln.startswith("x-T100-lstm-1l-s1") and ln.endswith("94, -") for ln in lines)
     assert any("550" in ln for ln in lines if ln.startswith("x-T100-gpt"))
-    assert "1 of these runs remember the goal at the junction and still" in " ".join(lines)
+    assert "still leave the walk before it for a goal: 1 of 3." in " ".join(lines)

@@ -293,8 +293,8 @@ def walk_text(results: ExperimentResults) -> str:
                      f"{', '.join('-' if t is None else str(t) for t in leaves):>17s}")
         if j["remembers"] and any(t is not None for t in leaves):
             early.append(r)
-    text = (f"{len(early)} of these runs remember the goal at the junction and still, for one "
-            "goal, leave the walk before reaching it: the goal they carry turns them early."
-            if early else "No run that remembers the goal at the junction leaves the walk "
-            "before it.")
+    text = (f"Runs that remember the goal at the junction and still leave the walk before it "
+            f"for a goal: {len(early)} of {len(lines) - 1}. The goal they carry turns them "
+            "early." if early else "No run that remembers the goal at the junction leaves the "
+            "walk before it.")
     return "\n".join(lines) + "\n\n" + wrap(text, indent="")

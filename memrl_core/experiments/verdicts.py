@@ -319,6 +319,24 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
     return "\n".join([*lines, textwrap.fill(verdict_line, width)])
 
 
+def milestone_table(results: ExperimentResults, solved: float = 0.95) -> str:
+    """The :func:`~.results.milestones` of a Passive T-Maze sweep per arm and ``T``: the
+    episodes at which its seeds first walked the corridor (first and last seed) and first
+    solved the task, with how many of them did each."""
+    def span(values: list[int | None]) -> str:
+        done = sorted(v for v in values if v is not None)
+        return "-" if not done else f"{done[0]}-{done[-1]} ({len(done)}/{len(values)})"
+
+    lines = [f"{'':12s} {'first walks':>18s} {'first solves':>18s}"]
+    for arm in results.spec.arms:
+        rows = [f"  T = {T:<6d} {span([m['walks'] for m in ms]):>18s} "
+                f"{span([m['solves'] for m in ms]):>18s}"
+                for T in results.Ts
+                if (ms := [milestones(r, solved) for r in results.select(arm, T)])]
+        lines += [arm.label, *rows] if rows else []
+    return "\n".join(lines)
+
+
 def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
                 solved: float = 0.95, width: int = 76) -> str:
     """Whether the runs of one arm at one ``T`` of Passive T-Maze that end below ``solved``
