@@ -425,3 +425,19 @@ def test_milestone_table_spans_the_seeds_that_got_there():
     # walks at 100, 200, 300; solves at 200 and 300, seed 1 never
     assert "  T = 100         100-300 (3/3)      200-300 (2/3)" in lines
     assert "LSTM" not in lines  # no runs of it
+
+
+@pytest.mark.parametrize("budget", ["quick", "full"])
+def test_every_continued_run_is_its_source_with_more_episodes(budget):
+    """What ``continue_run`` asks, checked on the committed specs before any run: the config
+    of the source but for a larger ``num_episodes``, with epsilon's decay over by the
+    source's end."""
+    specs = [s for s in EXPERIMENTS.values() if s.continues]
+    assert specs
+    for spec in specs:
+        for run in spec.runs(budget):
+            mine, theirs = run.config(), run.source.config()
+            assert run.source.experiment == spec.continues and run.source.seed == run.seed
+            assert mine.num_episodes > theirs.num_episodes
+            assert dataclasses.replace(mine, num_episodes=theirs.num_episodes) == theirs
+            assert 0.1 * mine.num_episodes <= theirs.num_episodes  # epsilon_fraction 0.1
