@@ -425,6 +425,8 @@ def test_milestone_table_spans_the_seeds_that_got_there():
     # walks at 100, 200, 300; solves at 200 and 300, seed 1 never
     assert "  T = 100         100-300 (3/3)      200-300 (2/3)" in lines
     assert "LSTM" not in lines  # no runs of it
+    one = ExperimentResults(get_experiment("passive-long"), "full", runs[:1], {})
+    assert "  T = 100             100 (1/1)          200 (1/1)" in milestone_table(one).splitlines()
 
 
 @pytest.mark.parametrize("budget", ["quick", "full"])

@@ -325,7 +325,10 @@ def milestone_table(results: ExperimentResults, solved: float = 0.95) -> str:
     solved the task, with how many of them did each."""
     def span(values: list[int | None]) -> str:
         done = sorted(v for v in values if v is not None)
-        return "-" if not done else f"{done[0]}-{done[-1]} ({len(done)}/{len(values)})"
+        if not done:
+            return "-"
+        first_last = str(done[0]) if done[0] == done[-1] else f"{done[0]}-{done[-1]}"
+        return f"{first_last} ({len(done)}/{len(values)})"
 
     lines = [f"{'':12s} {'first walks':>18s} {'first solves':>18s}"]
     for arm in results.spec.arms:
