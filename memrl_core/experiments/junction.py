@@ -66,16 +66,18 @@ def optimal_history(env_id: str, T: int, goal: float) -> tuple[np.ndarray, np.nd
     raise RuntimeError(f"no episode of 64 shows goal {goal}")  # probability 2^-64
 
 
-def _inputs(agent: SequenceAgent, env_id: str, T: int) -> tuple[torch.Tensor, torch.Tensor]:
+def _inputs(agent: SequenceAgent, env_id: str,
+            T: int) -> tuple[torch.Tensor, torch.Tensor, np.ndarray]:
     """The agent's inputs for the optimal history of each goal of :data:`GOALS`, in that order:
-    observations ``[2, T, 2]`` and previous-action features ``[2, T, A]``."""
+    observations ``[2, T, 2]`` and previous-action features ``[2, T, A]``; and the optimal
+    actions before ``J`` that they come from, ``[2, T - 1]``."""
     histories = [optimal_history(env_id, T, goal) for goal in GOALS.values()]
     obs = torch.as_tensor(np.stack([h[0] for h in histories]), dtype=torch.float32,
                           device=agent.device)
+    walk = np.stack([h[1] for h in histories])
     prev = torch.zeros(2, T, agent.history.action_dim, device=agent.device)
-    prev[:, 1:] = agent.action_features(torch.as_tensor(np.stack([h[1] for h in histories]),
-                                                        device=agent.device))
-    return obs, prev
+    prev[:, 1:] = agent.action_features(torch.as_tensor(walk, device=agent.device))
+    return obs, prev, walk
 
 
 @torch.no_grad()
@@ -121,8 +123,8 @@ def junction_readout(agent: SequenceAgent, env_id: str, T: int) -> dict[str, Any
     on the oracle step and on itself) and ``logit_oracle`` / ``logit_max`` (the logit on the
     oracle and the row's largest, before any bound); and ``remembers``: whether the greedy
     turn follows the goal."""
-    walk = np.stack([optimal_history(env_id, T, goal)[1] for goal in GOALS.values()])
-    return _read(agent, *_inputs(agent, env_id, T), _oracle_step(env_id, T), walk)
+    obs, prev, walk = _inputs(agent, env_id, T)
+    return _read(agent, obs, prev, _oracle_step(env_id, T), walk)
 
 
 def relearn(agent: SequenceAgent, env_id: str, T: int, max_updates: int = 1000,
@@ -136,7 +138,7 @@ def relearn(agent: SequenceAgent, env_id: str, T: int, max_updates: int = 1000,
     Whether the RL loss or the network itself holds a run at 0.5: a fresh network learns this
     in a few dozen updates; one whose attention has collapsed cannot (its gradient towards the
     oracle is as small as its weight there)."""
-    obs, prev = _inputs(agent, env_id, T)
+    obs, prev, _ = _inputs(agent, env_id, T)
     oracle = _oracle_step(env_id, T)
     if _read(agent, obs, prev, oracle)["remembers"]:
         return 0
@@ -281,11 +283,12 @@ def walk_text(results: ExperimentResults) -> str:
     leave the walk before it, counted: their memory is there, and it turns them too early."""
     lines = [f"{'run':30s} {'final':>5s} {'remembers':>9s} {'relearn':>7s} "
              f"{'leaves (up, down)':>17s}"]
-    early = []
+    read, early = [], []
     for r in sorted(results.runs, key=lambda r: (r.T, r.arm.key, r.seed)):
         j = r.meta.get("junction")
         if not j or "leaves" not in j["up"]:
             continue
+        read.append(r)
         leaves = [j[g]["leaves"] for g in GOALS]
         again = j.get("relearn")
         lines.append(f"{r.run_id.removeprefix('passive-'):30s} {r.meta['final_success']:5.2f} "
@@ -294,7 +297,7 @@ def walk_text(results: ExperimentResults) -> str:
         if j["remembers"] and any(t is not None for t in leaves):
             early.append(r)
     text = (f"Runs that remember the goal at the junction and still leave the walk before it "
-            f"for a goal: {len(early)} of {len(lines) - 1}. The goal they carry turns them "
+            f"for a goal: {len(early)} of {len(read)}. The goal they carry turns them "
             "early." if early else "No run that remembers the goal at the junction leaves the "
             "walk before it.")
     return "\n".join(lines) + "\n\n" + wrap(text, indent="")
