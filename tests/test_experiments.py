@@ -146,12 +146,24 @@ def test_decoupling_figure_draws_each_maze_at_its_own_T():
 
 # -- specs ----------------------------------------------------------------------------------
 
+def test_seeds_set_for_one_grid_value_replace_the_budgets_seeds_there_only():
+    """A budget whose ``per_value`` sets ``seeds`` at T = 30 trains those seeds there and its
+    own seeds elsewhere; the setting is not a training field."""
+    spec = get_experiment("passive-tmaze")
+    b = dataclasses.replace(spec.quick, grid=(10, 30), seeds=(0, 1),
+                            per_value=((30, (("seeds", (4,)),)),))
+    runs = dataclasses.replace(spec, quick=b).runs("quick")
+    assert sorted({(r.T, r.seed) for r in runs}) == [(10, 0), (10, 1), (30, 4)]
+    assert len(runs) == 3 * len(spec.arms)
+    assert "seeds" not in b.train(30) and b.train(30) == b.train(10)
+
+
 @pytest.mark.parametrize("budget", ["quick", "full"])
 def test_spec_grids(budget):
     for spec in map(get_experiment, TMAZE_EXPERIMENTS):
         b = spec.budget(budget)
         runs = spec.runs(budget)
-        assert len(runs) == len(spec.arms) * len(b.grid) * len(b.seeds)
+        assert len(runs) == len(spec.arms) * sum(len(b.seeds_at(v)) for v in b.grid)
         assert len({r.run_id for r in runs}) == len(runs)
         for r in runs:
             c = r.config()

@@ -141,6 +141,8 @@ def test_occlusion_spec_follows_the_paper():
     (dict(per_value=((PENDULUM_P, (("eval_every", 0),)),)), "eval_every must be >= 1"),
     (dict(updates_per_step=0.0), "updates_per_step or updates_per_episode must be > 0"),
     (dict(per_value=(("memrl/Pendulum-V-v0", ()),)), "not in the grid"),
+    (dict(per_value=((PENDULUM_P, (("seeds", ()),)),)), "seeds must be at least one"),
+    (dict(per_value=((PENDULUM_P, (("seeds", (1, 1)),)),)), "seeds must be at least one"),
 ])
 def test_bad_budgets_raise(change, match):
     spec = dataclasses.replace(OCCLUSION, quick=dataclasses.replace(OCCLUSION.quick, **change))

@@ -135,7 +135,8 @@ class Budget:
     names: a run ends after ``num_episodes`` episodes or ``env_steps`` steps, whichever is
     set). ``env_kwargs`` are env settings held fixed along the grid (the pixel tasks' first
     and last phases); ``per_value`` sets budget fields for one grid value (the occlusion tasks
-    differ in their steps and evaluations)."""
+    differ in their steps and evaluations), ``seeds`` among them (a continuation trains on
+    only the seeds that fell short at that value)."""
 
     grid: tuple[Any, ...]
     seeds: tuple[int, ...]
@@ -155,8 +156,13 @@ class Budget:
         fields = {name: getattr(self, name) for name in (
             "num_episodes", "env_steps", "eval_every", "eval_episodes", "num_envs",
             "updates_per_step", "updates_per_episode", "learning_starts")}
-        fields.update(dict(self.per_value).get(value, ()))
+        fields.update((k, v) for k, v in dict(self.per_value).get(value, ()) if k != "seeds")
         return fields
+
+    def seeds_at(self, value: Any) -> tuple[int, ...]:
+        """The seeds of the runs at grid value ``value``: ``seeds``, unless ``per_value`` sets
+        them for it."""
+        return tuple(dict(dict(self.per_value).get(value, ())).get("seeds", self.seeds))
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first field out of its range."""
@@ -169,6 +175,10 @@ class Budget:
             if value not in self.grid:
                 raise ValueError(f"per_value names {value!r}, which is not in the grid "
                                  f"{self.grid}")
+            seeds = self.seeds_at(value)
+            if not seeds or len(set(seeds)) != len(seeds):
+                raise ValueError(f"{value}: seeds must be at least one and not repeat, got "
+                                 f"{seeds}")
         for value in self.grid:
             f = self.train(value)
             where = "" if not self.per_value else f"{value}: "
@@ -306,7 +316,8 @@ class ExperimentSpec:
         if self.continues:
             of = get_experiment(self.continues)
             grid = of.budget(budget)
-            if arm not in of.arms or value not in grid.grid or seed not in grid.seeds:
+            if arm not in of.arms or value not in grid.grid or \
+                    seed not in grid.seeds_at(value):
                 raise ValueError(f"{self.name} continues {of.name}, whose {budget} budget has "
                                  f"no run of {arm.key} at {value} with seed {seed}")
             source = of.run(budget, arm, value, seed)
@@ -314,11 +325,12 @@ class ExperimentSpec:
                        tuple({"env": env, **train}.items()), source)
 
     def runs(self, budget: str) -> list[RunSpec]:
-        """The table of runs at ``budget``: arms x grid x seeds, in that order."""
+        """The table of runs at ``budget``: arms x grid x seeds (those of each grid value),
+        in that order."""
         b = self.budget(budget)
         b.validate()
         return [self.run(budget, arm, value, seed)
-                for arm in self.arms for value in b.grid for seed in b.seeds]
+                for arm in self.arms for value in b.grid for seed in b.seeds_at(value)]
 
 
 def spec_summary(spec: ExperimentSpec, budget: str) -> dict[str, Any]:
@@ -327,7 +339,7 @@ def spec_summary(spec: ExperimentSpec, budget: str) -> dict[str, Any]:
     runs and the agent's settings."""
     b = spec.budget(budget)
     return {**dataclasses.asdict(b), "train": {v: b.train(v) for v in b.grid},
-            "Ts": tuple(spec.run(budget, spec.arms[0], v, b.seeds[0]).T for v in b.grid),
+            "Ts": tuple(spec.run(budget, spec.arms[0], v, b.seeds_at(v)[0]).T for v in b.grid),
             "runs": len(spec.runs(budget)), "agent": dict(spec.agent)}
 
 
@@ -401,15 +413,17 @@ PASSIVE_LONG = _tmaze(
 """The memory sweep at the protocol the study chose (module docstring): ``T`` up to 200."""
 PASSIVE_LONG_CONTINUED = dataclasses.replace(
     _tmaze("passive-long-continued",
-           "Passive T-Maze at T = 100: the seeds of passive-long where a run ended below "
-           "0.95, continued from 2000 to 4000 episodes",
+           "Passive T-Maze at T = 100 and 200: the seeds of passive-long where a run ended "
+           "below 0.95, continued from 2000 to 4000 episodes",
            PASSIVE, (LSTM, GPT_1_QK),
-           dataclasses.replace(_k8((100,)), seeds=(3, 4), num_episodes=4000),
+           dataclasses.replace(_k8((100, 200)), seeds=(3, 4), num_episodes=4000,
+                               per_value=((200, (("seeds", (0, 1)),)),)),
            agent=_K8_AGENT, label="k8-cont"),
     quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long")
-"""The budget test of :data:`PASSIVE_LONG`: its runs at ``T = 100`` of the seeds where a run of
-either arm ended below a final success of 0.95 (chapter 06 checks that no such run is left
-out), trained on at the same protocol, epsilon staying at ``1/T``, to twice the episodes."""
+"""The budget test of :data:`PASSIVE_LONG`: its runs at ``T = 100`` and ``200`` of the seeds
+where a run of either arm ended below a final success of 0.95 (seeds 3 and 4 at ``T = 100``,
+0 and 1 at ``T = 200``; chapter 06 names any such run left out), trained on at the same
+protocol, epsilon staying at ``1/T``, to twice the episodes."""
 PASSIVE_LONG_RATIO = _tmaze(
     "passive-long-ratio",
     "The paper's update ratio at the episodes of passive-long: Passive T-Maze, 0.25 updates "
