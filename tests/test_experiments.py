@@ -426,6 +426,56 @@ def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_solved():
     assert "it still does not solve it, and ends at 0.50" in text
     assert "More episodes do not bring every run that fell short to 0.95" in text
     assert "Every run ends" in budget_text([fast, slow])
+    text = " ".join(budget_text([slow, late]).split())  # one run solved: 200 after its walk
+    assert "The run that ends at 0.95 or more first solved the task 200 episodes after" in text
+
+
+@pytest.mark.parametrize("env_cls, T", [("PassiveTMaze", 5), ("ActiveTMaze", 5)])
+def test_q_bound_is_the_best_mean_return_to_go_of_any_action_sequence(env_cls, T):
+    """Played out on the env: over every open-loop action sequence and both goals, the mean
+    over the T steps of the discounted return from each step is at most ``q_bound``, and
+    the best sequence reaches it (an optimal policy's values are its returns to go)."""
+    import itertools
+
+    from memrl_core import envs
+    from memrl_core.experiments.results import q_bound
+
+    gamma, env = 0.9, getattr(envs, env_cls)(T=T)
+    seeds = {}
+    for seed in range(20):
+        seeds.setdefault(env.reset(seed=seed)[1]["goal"], seed)
+    assert len(seeds) == 2
+    best = -np.inf
+    for seed in seeds.values():
+        for actions in itertools.product(range(4), repeat=T):
+            env.reset(seed=seed)
+            rewards = [env.step(a)[1] for a in actions]
+            to_go = [sum(gamma**i * r for i, r in enumerate(rewards[t:])) for t in range(T)]
+            best = max(best, float(np.mean(to_go)))
+    assert best == pytest.approx(q_bound(T, gamma), abs=1e-12)
+
+
+def test_overestimate_finds_the_first_mean_q_above_the_bound():
+    from memrl_core.experiments.results import overestimate, q_bound
+    from memrl_core.experiments.verdicts import overestimate_text
+
+    run = _curve(0, [0, 0.5, 0.5, 0.5])
+    run.meta["config"] = dataclasses.asdict(get_experiment("passive-long").run(
+        "full", specs_module.GPT_1_QK, 100, 0).config())
+    bound = q_bound(100, 0.99)  # the spec's gamma, the agent's default
+    run.log.update(q_mean=np.array([np.nan, bound - 0.1, bound + 0.05, bound + 0.2]),
+                   eval_return=np.array([-1.0, 0.0, 0.0, -0.5]))
+    o = overestimate(run)
+    assert (o["episode"], o["return_final"]) == (200, -0.5)
+    assert o["q_max"] == pytest.approx(bound + 0.2) and o["bound"] == pytest.approx(0.634, 1e-3)
+    assert "1 of 2 runs did" in " ".join(overestimate_text([run, _flat(run)]).split())
+    assert overestimate(_flat(run)) is None
+
+
+def _flat(run: RunResult) -> RunResult:
+    """``run`` with its logged mean Q at -0.2 throughout."""
+    log = {**run.log, "q_mean": np.full_like(run.log["q_mean"], -0.2)}
+    return dataclasses.replace(run, run_id="flat", log=log)
 
 
 def test_milestone_table_spans_the_seeds_that_got_there():

@@ -146,6 +146,34 @@ def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
             "episodes": int(episodes.max())}
 
 
+def q_bound(T: int, gamma: float) -> float:
+    """The largest mean of ``Q(h_t, a_t)`` over the ``T`` steps of a T-Maze episode that any
+    policy can have. Every reward is at most 0 but the last, ``r_T <= 1``, so
+    ``Q(h_t, a_t) <= gamma^(T - t)``, and the mean over ``t = 1..T`` is at most
+    ``(1 - gamma^T) / (T (1 - gamma))`` (1 at ``gamma = 1``). The optimal policy of Passive
+    T-Maze reaches it."""
+    if T < 1 or not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"T must be >= 1 and gamma in [0, 1], got T={T}, gamma={gamma}")
+    return 1.0 if gamma == 1.0 else (1.0 - gamma**T) / (T * (1.0 - gamma))
+
+
+def overestimate(run: RunResult) -> dict[str, Any] | None:
+    """Where the mean ``Q(h_t, a_t)`` that a T-Maze run logs (over the replayed steps of its
+    update batches) first rose above :func:`q_bound`: no policy's values average that high,
+    so the estimates had diverged. ``None`` if it never did; else ``episode`` (the first
+    evaluation above it), ``q_max`` (the highest logged), ``q_final``, ``bound`` and
+    ``return_final`` (the greedy return then)."""
+    gamma = TrainConfig.from_json(run.meta["config"]).agent_config().gamma
+    bound = q_bound(run.T, gamma)
+    q = np.asarray(run.log["q_mean"], dtype=float)
+    above = np.nan_to_num(q, nan=-np.inf) > bound
+    if not above.any():
+        return None
+    return {"episode": int(run.log["episodes"][np.argmax(above)]), "q_max": float(np.nanmax(q)),
+            "q_final": float(q[-1]), "bound": bound,
+            "return_final": float(run.log["eval_return"][-1])}
+
+
 def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float]:
     """The experiment's score per arm: the fraction of its grid values that the arm *solves*,
     i.e. whose mean final success rate over seeds is at least ``threshold``."""

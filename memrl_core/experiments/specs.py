@@ -41,8 +41,8 @@ memory sweep at the chosen schedule (8 updates of 32 episodes per episode, learn
 its attention on itself and none on the oracle (``experiments.junction``); a soft cap
 (:data:`GPT_1_CAPPED`, ``passive-long-cap``) saturates instead and leaves some runs with
 uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) trains the
-``T = 100`` runs of ``passive-long`` on to twice the episodes, for the seeds where a run ended
-below 0.95.
+``T = 100`` and ``200`` runs of ``passive-long`` on to twice the episodes, for the seeds where
+a run ended below 0.95.
 """
 
 from __future__ import annotations

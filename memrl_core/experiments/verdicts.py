@@ -40,6 +40,7 @@ from memrl_core.experiments.results import (
     final_table,
     load_results,
     milestones,
+    overestimate,
 )
 from memrl_core.experiments.specs import (
     GPT_1,
@@ -360,7 +361,10 @@ def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
     gaps = [m["solves"] - m["walks"] for m in ms
             if m["final"] >= solved and None not in (m["walks"], m["solves"])]
     text = []
-    if gaps:
+    if len(gaps) == 1:
+        text.append(f"The run that ends at {solved:g} or more first solved the task {gaps[0]} "
+                    "episodes after it first walked the corridor.")
+    elif gaps:
         text.append(f"The {len(gaps)} runs that end at {solved:g} or more first solved the "
                     f"task {min(gaps)} to {max(gaps)} episodes after they first walked the "
                     "corridor.")
@@ -389,6 +393,21 @@ def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
                         c["final"] >= solved for c in on) else
                     f"More episodes do not bring every run that fell short to {solved:g}.")
     return "\n".join(lines) + "\n\n" + textwrap.fill(" ".join(text), width)
+
+
+def overestimate_text(runs: Sequence[RunResult], width: int = 76) -> str:
+    """The T-Maze runs of ``runs`` whose logged mean ``Q(h_t, a_t)`` rose above the most any
+    policy's values can average (:func:`~.results.overestimate`): a line each, with the
+    episode of the first evaluation above the bound, the bound, the highest mean logged and
+    the final greedy return; then how many of the runs did."""
+    hits = [(r, o) for r in runs if (o := overestimate(r)) is not None]
+    lines = [f"{'run':36s} {'above at':>8s} {'bound':>6s} {'max Q':>6s} {'return':>7s}"]
+    lines += [f"{r.run_id:36s} {o['episode']:8d} {o['bound']:6.2f} {o['q_max']:6.2f} "
+              f"{o['return_final']:7.2f}" for r, o in hits]
+    text = ("No policy's values average more than (1 - gamma^T) / (T (1 - gamma)) over the "
+            "T steps of an episode; a run whose logged mean Q(h_t, a_t) rises above it "
+            f"overestimates its values. {len(hits)} of {len(runs)} runs did.")
+    return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
 
 
 def occlusion_estimates(results: ExperimentResults,
