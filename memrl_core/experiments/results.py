@@ -161,8 +161,8 @@ def overestimate(run: RunResult) -> dict[str, Any] | None:
     """Where the mean ``Q(h_t, a_t)`` that a T-Maze run logs (over the replayed steps of its
     update batches) first rose above :func:`q_bound`: no policy's values average that high,
     so the estimates had diverged. ``None`` if it never did; else ``episode`` (the first
-    evaluation above it), ``q_max`` (the highest logged), ``q_final``, ``bound`` and
-    ``return_final`` (the greedy return then)."""
+    evaluation above it), ``q_max`` (the highest logged), ``bound`` and ``return_final``
+    (the final greedy return)."""
     gamma = TrainConfig.from_json(run.meta["config"]).agent_config().gamma
     bound = q_bound(run.T, gamma)
     q = np.asarray(run.log["q_mean"], dtype=float)
@@ -170,8 +170,7 @@ def overestimate(run: RunResult) -> dict[str, Any] | None:
     if not above.any():
         return None
     return {"episode": int(run.log["episodes"][np.argmax(above)]), "q_max": float(np.nanmax(q)),
-            "q_final": float(q[-1]), "bound": bound,
-            "return_final": float(run.log["eval_return"][-1])}
+            "bound": bound, "return_final": float(run.log["eval_return"][-1])}
 
 
 def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float]:

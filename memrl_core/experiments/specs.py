@@ -156,13 +156,17 @@ class Budget:
         fields = {name: getattr(self, name) for name in (
             "num_episodes", "env_steps", "eval_every", "eval_episodes", "num_envs",
             "updates_per_step", "updates_per_episode", "learning_starts")}
-        fields.update((k, v) for k, v in dict(self.per_value).get(value, ()) if k != "seeds")
+        fields.update((k, v) for k, v in self._set_at(value).items() if k != "seeds")
         return fields
 
     def seeds_at(self, value: Any) -> tuple[int, ...]:
         """The seeds of the runs at grid value ``value``: ``seeds``, unless ``per_value`` sets
         them for it."""
-        return tuple(dict(dict(self.per_value).get(value, ())).get("seeds", self.seeds))
+        return tuple(self._set_at(value).get("seeds", self.seeds))
+
+    def _set_at(self, value: Any) -> dict[str, Any]:
+        """What ``per_value`` sets at grid value ``value``."""
+        return dict(dict(self.per_value).get(value, ()))
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first field out of its range."""
