@@ -194,6 +194,13 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
     p.add_argument("--work-root", type=Path, default=None,
                    help="the folder of the run folders (<work-root>/<budget>/<run-id>); on a "
                         "cluster, one that every node mounts at the same path (default: runs)")
+    p.add_argument("--only", action="append", default=[], metavar="PATTERN",
+                   help="train only the unfinished runs whose id matches one of these "
+                        "shell-style patterns, e.g. 'active-k8-T20-*-s0' (repeatable; finished "
+                        "runs are exported whatever the patterns) (default: every run)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the runs that would train, in their order, and exit: nothing "
+                        "trains and nothing is written")
     p.add_argument("--ray-address", default=None,
                    help="ray: the cluster to run on, auto or HOST:PORT or ray://HOST:PORT "
                         "(default: a local Ray instance)")
@@ -216,7 +223,8 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
             cpus_per_run=args.cpus_per_run, gpus_per_run=args.gpus_per_run,
             partition=args.partition, time_min=args.time_min, work_root=args.work_root)
         return 1 if reproduce(names, args.budget, work_root=args.work_root,
-                              executor=executor) else 0
+                              executor=executor, only=args.only,
+                              dry_run=args.dry_run) else 0
 
     return run
 

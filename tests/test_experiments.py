@@ -358,6 +358,49 @@ def test_runs_trained_before_are_saved_before_training_starts(tiny, tmp_path):
     assert (tmp_path / "res" / "tiny" / f"{first.run_id}.csv").exists()
 
 
+def test_only_trains_the_matching_runs_and_a_dry_run_writes_nothing(tiny, tmp_path):
+    """``only`` trains the unfinished runs whose id matches a pattern and leaves the others
+    for a later call; a pattern that matches no run is refused before anything is written;
+    a dry run lists the runs left, in training order, and writes nothing."""
+    kw = {"results_root": tmp_path / "res", "work_root": tmp_path / "work"}
+    with pytest.raises(ValueError, match="only: 'passive-T4-gpt-\\*' matches no run"):
+        reproduce(["tiny"], "quick", workers=1, only=["passive-T4-gpt-*"], **kw)
+    logs: list[str] = []
+    assert reproduce(["tiny"], "quick", workers=1, dry_run=True, log=logs.append, **kw) == []
+    assert logs[1].split("\n")[1:] == ["  passive-T4-lstm-1l-s0", "  passive-T4-lstm-1l-s1"]
+    assert not (tmp_path / "res").exists() and not (tmp_path / "work").exists()
+    logs.clear()
+    reproduce(["tiny"], "quick", workers=1, only=["*-s1"], log=logs.append, **kw)
+    assert "0 finished, 1 to train" in logs[0] and "1 more not matched" in logs[0]
+    meta = json.loads((tmp_path / "res" / "tiny" / "runs.json").read_text())
+    assert list(meta["runs"]) == ["passive-T4-lstm-1l-s1"]
+    assert sorted(p.name for p in (tmp_path / "work" / "quick").iterdir()) == [
+        "passive-T4-lstm-1l-s1"]
+    logs.clear()
+    reproduce(["tiny"], "quick", workers=1, log=logs.append, **kw)
+    assert "1 finished, 1 to train" in logs[0]
+    meta = json.loads((tmp_path / "res" / "tiny" / "runs.json").read_text())
+    assert sorted(meta["runs"]) == ["passive-T4-lstm-1l-s0", "passive-T4-lstm-1l-s1"]
+
+
+def test_a_shared_run_is_taken_from_the_results_that_hold_it(tiny, tmp_path, monkeypatch):
+    """A run that two experiments share, in the results of one and with no run folder left
+    (a fresh checkout), is copied into the other's results, not trained again."""
+    monkeypatch.setitem(EXPERIMENTS, "tiny-twin", dataclasses.replace(TINY, name="tiny-twin"))
+    kw = {"results_root": tmp_path / "res", "log": lambda s: None}
+    reproduce(["tiny"], "quick", workers=1, work_root=tmp_path / "work", **kw)
+    logs: list[str] = []
+    reproduce(["tiny-twin"], "quick", workers=1, work_root=tmp_path / "fresh",
+              **{**kw, "log": logs.append})
+    assert "2 finished, 0 to train" in logs[0] and not (tmp_path / "fresh").exists()
+    one, twin = (json.loads((tmp_path / "res" / n / "runs.json").read_text())["runs"]
+                 for n in ("tiny", "tiny-twin"))
+    assert twin == one
+    for run_id in one:
+        assert ((tmp_path / "res" / "tiny-twin" / f"{run_id}.csv").read_bytes()
+                == (tmp_path / "res" / "tiny" / f"{run_id}.csv").read_bytes())
+
+
 def test_reproduce_continues_a_run_after_training_its_source(tiny, tmp_path, monkeypatch):
     """A spec that continues another trains the source run first (it is in no results
     folder yet), then goes on from its last episode: the continued log starts with the

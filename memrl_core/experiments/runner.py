@@ -17,6 +17,10 @@ uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results
 the T-Mazes, what the final agent reads at the junction (:mod:`.junction`). :func:`refresh`
 rewrites those records from the finished run folders without training.
 
+A run that another experiment shares and whose results hold (a fresh checkout, with no run
+folders) is copied from them. ``only`` trains a subset of the unfinished runs (patterns of run
+ids); ``dry_run`` lists what would train.
+
 A run of an experiment that continues another (``ExperimentSpec.continues``) starts from the
 other's finished run of the same arm, grid value and seed, which is trained first if need be.
 """
@@ -24,8 +28,10 @@ other's finished run of the same arm, grid value and seed, which is trained firs
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import functools
 import json
+import shutil
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import ExitStack, contextmanager
@@ -40,7 +46,13 @@ from memrl_core.experiments.results import (
     results_dir,
     write_run_csv,
 )
-from memrl_core.experiments.specs import ACTIVE, PASSIVE, RunSpec, get_experiment
+from memrl_core.experiments.specs import (
+    ACTIVE,
+    EXPERIMENTS,
+    PASSIVE,
+    RunSpec,
+    get_experiment,
+)
 from memrl_core.train import (
     RunDirError,
     TrainConfig,
@@ -159,6 +171,12 @@ class _ResultsFolder:
         write_run_csv(self.folder / f"{run.run_id}.csv", ids, read_log(run_dir))
         self.meta["runs"][run.run_id] = _run_meta(run, run_dir)
 
+    def copy(self, run: RunSpec, other: _ResultsFolder) -> None:
+        """Take ``run`` from ``other``, the results of an experiment that shares it."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(other.folder / f"{run.run_id}.csv", self.folder / f"{run.run_id}.csv")
+        self.meta["runs"][run.run_id] = other.meta["runs"][run.run_id]
+
     def save(self, invocation: dict[str, Any] | None = None) -> None:
         """Rewrite ``runs.json``; runs outside the spec's grid (a grid since shrunk) leave it,
         with their CSVs, so that the folder holds the spec's results and nothing else."""
@@ -183,20 +201,39 @@ def reproduce(
     experiments: Sequence[str], budget: str = "quick", workers: int = 2,
     results_root: Path | None = None, work_root: Path | None = None,
     log: Callable[[str], None] = print, executor: Executor | None = None,
+    only: Sequence[str] = (), dry_run: bool = False,
 ) -> list[str]:
     """Run every run of ``experiments`` at ``budget`` that is not finished yet; write results.
 
     The runs train on ``executor`` (:mod:`.executors`: a local pool, Ray or Slurm); ``None``:
-    ``workers`` local processes in parallel (``1``: in this process). Returns the ids of the
-    runs that failed (their error is logged; the others go on)."""
+    ``workers`` local processes in parallel (``1``: in this process). ``only``: shell-style
+    patterns of run ids (``"active-k8-T20-*-s0"``); of the unfinished runs, only those that
+    match one of them train (finished runs are exported whatever the patterns). ``dry_run``:
+    log the runs that would train, in their order, and return without training or writing
+    anything. Returns the ids of the runs that failed (their error is logged; the others go
+    on)."""
     if executor is None:
         executor = LocalPool(workers)  # checks workers before any work
     if not experiments:
         raise ValueError("name at least one experiment")
+    _check_patterns(experiments, budget, only)
+    if dry_run:  # reads only, so it needs no lock: it may look at a sweep that is running
+        return _reproduce(experiments, budget, results_root, work_root, log, executor,
+                          only, dry_run=True)
     with ExitStack() as held:  # one driver per results folder, whatever the executor
         for name in experiments:
             held.enter_context(_driver_lock(results_dir(name, budget, results_root)))
-        return _reproduce(experiments, budget, results_root, work_root, log, executor)
+        return _reproduce(experiments, budget, results_root, work_root, log, executor, only)
+
+
+def _check_patterns(experiments: Sequence[str], budget: str, only: Sequence[str]) -> None:
+    """Raise ``ValueError`` for a pattern of ``only`` that matches no run of ``experiments``
+    at ``budget`` (a typo would otherwise train nothing, silently)."""
+    ids = [run.run_id for name in experiments for run in get_experiment(name).runs(budget)]
+    for pattern in only:
+        if not any(fnmatch.fnmatchcase(rid, pattern) for rid in ids):
+            raise ValueError(f"only: {pattern!r} matches no run of {', '.join(experiments)} "
+                             f"at budget {budget!r} (its run ids look like {ids[0]!r})")
 
 
 @contextmanager
@@ -215,7 +252,7 @@ def _driver_lock(folder: Path) -> Iterator[None]:
 
 def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | None,
                work_root: Path | None, log: Callable[[str], None],
-               executor: Executor) -> list[str]:
+               executor: Executor, only: Sequence[str], dry_run: bool = False) -> list[str]:
     work = (Path(work_root) if work_root is not None else WORK_ROOT) / budget
     folders = {name: _ResultsFolder(name, budget, results_root) for name in experiments}
     users: dict[str, list[str]] = {}  # run-id -> experiments that use it
@@ -226,24 +263,46 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
                 raise ValueError(f"run {run.run_id} has two different configs")
             runs.setdefault(run.run_id, run)
             users.setdefault(run.run_id, []).append(name)
+    holders = {rid: [folders[n] for n in names] for rid, names in users.items()}
+    for name in EXPERIMENTS:  # the results of other experiments that share a run
+        if name not in folders and any(r.run_id in runs for r in EXPERIMENTS[name].runs(budget)):
+            other = _ResultsFolder(name, budget, results_root)
+            for rid in other.meta["runs"]:
+                holders.setdefault(rid, []).append(other)
     todo: list[str] = []
-    exported: set[str] = set()
+    # (run id, experiment, the results to copy it from or None: from its run folder)
+    exports: list[tuple[str, str, _ResultsFolder | None]] = []
     for rid, run in runs.items():
         need = [n for n in users[rid] if not folders[n].has(run)]
         if not need:
             continue
+        have = [f for f in holders.get(rid, []) if f.has(run)]
+        if have:  # in the results of an experiment that shares it: its folder is not needed
+            exports += [(rid, n, have[0]) for n in need]
+            continue
         check_run_dir(run.config(), work / rid)  # a folder left by an older spec: stop here
-        if (work / rid / "done").exists():  # trained before, not exported yet
-            for n in need:
-                folders[n].add(run, work / rid)
-            exported.update(need)
+        if (work / rid / "done").exists():
+            exports += [(rid, n, None) for n in need]
         else:
             todo.append(rid)
-    for name in sorted(exported):  # kept, even if this call is killed while it trains
-        folders[name].save()
-    todo = [run.run_id for run in training_order([runs[rid] for rid in todo])]
+    if not dry_run:
+        for rid, name, source in exports:
+            if source is None:
+                folders[name].add(runs[rid], work / rid)
+            else:
+                folders[name].copy(runs[rid], source)
+        for name in sorted({name for _, name, _ in exports}):  # kept, even if killed later
+            folders[name].save()
+    unfinished = len(todo)
+    todo = [run.run_id for run in training_order([runs[rid] for rid in todo])
+            if not only or any(fnmatch.fnmatchcase(run.run_id, p) for p in only)]
     log(f"reproduce {', '.join(experiments)} ({budget}): {len(runs)} runs, "
-        f"{len(runs) - len(todo)} finished, {len(todo)} to train on {executor.describe()}")
+        f"{len(runs) - unfinished} finished, {len(todo)} to train on {executor.describe()}"
+        + (f" ({unfinished - len(todo)} more not matched by only)" if only else ""))
+    if dry_run:
+        log(f"dry run: {len(exports)} finished run(s) to export; would train, in order:"
+            + "".join(f"\n  {rid}" for rid in todo))
+        return []
     t_start = time.perf_counter()
     failed: list[str] = []
     done: list[str] = []
