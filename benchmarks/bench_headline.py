@@ -13,11 +13,17 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
   --only five-seeds     trains the GPT arm of one setting (`--setting NAME`) at T = 100, 5
                         seeds on 2 worker processes, each stopping at its first evaluation with
                         return 1.0 (success 1.0 on all its greedy episodes), or at the end of its
-                        episodes; prints the wall time until all 5 have stopped, and each
-                        seed's updates and episodes
+                        episodes (or all at `--limit-min`); prints the wall time until all 5
+                        have stopped, and each seed's updates and episodes
 
     .venv/bin/python benchmarks/bench_headline.py --only update --only first-success
     .venv/bin/python benchmarks/bench_headline.py --only five-seeds --setting passive-long
+    .venv/bin/python benchmarks/bench_headline.py --fp32 --only update --only five-seeds
+
+The sweeps train with bfloat16 autocast, which CPUs with AMX or AVX-512-BF16 run several
+times faster than float32. A CPU without either (AVX2 only, as most laptops) emulates it, an
+order of magnitude slower than float32: there ``--fp32`` measures the same settings in float32
+(the header names the CPU's instruction set).
 
 Numbers, not tests: run it on an idle machine (another process on the second core slows
 the update timings several-fold).
@@ -30,7 +36,7 @@ import dataclasses
 import multiprocessing
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -49,13 +55,13 @@ ARMS = (LSTM, GPT_1, GPT_1_QK)
 SETTINGS = ("passive-long", *(spec.name for spec in PROTOCOL_STUDY))
 
 
-def ms_per_update(T: int, model: ModelConfig, batch: int, n: int = 20,
+def ms_per_update(T: int, model: ModelConfig, batch: int, bf16: bool, n: int = 20,
                   repeats: int = 3) -> float:
     """Best of ``repeats`` means of ``n`` updates on batches of ``batch`` random episodes."""
     torch.manual_seed(0)
     envs = PassiveTMazeVectorEnv(batch, T)
     agent = DDQN(envs.single_observation_space, envs.single_action_space,
-                 model, DDQNConfig(bf16=True, batch_size=batch), T)
+                 model, DDQNConfig(bf16=bf16, batch_size=batch), T)
     replay = EpisodicReplay(1_000_000, (2,))
     for e in play(agent, envs, 0, greedy=False):
         replay.add_episode(e["obs"], e["actions"], e["rewards"], e["terminated"])
@@ -100,26 +106,33 @@ def committed_logs(experiment: str, T: int | None = 50) -> dict[str, list[dict[s
             for r in runs if T is None or r.T == T}
 
 
-def five_seeds(setting: str, T: int = 100) -> None:
+def five_seeds(setting: str, bf16: bool, limit_min: float | None, T: int = 100) -> None:
     spec = get_experiment(setting)
     gpt = next(r for r in spec.runs("full") if r.arm.encoder == "gpt")
-    configs = [dataclasses.replace(gpt.config(), T=T, seed=seed, target_return=1.0)
-               for seed in range(5)]
+    agent = {**gpt.config().agent, "bf16": bf16}
+    configs = [dataclasses.replace(gpt.config(), T=T, seed=seed, target_return=1.0,
+                                   agent=agent) for seed in range(5)]
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
-            list(pool.map(train_run, [dataclasses.asdict(c) for c in configs],
-                          [f"{tmp}/s{c.seed}" for c in configs]))
+        with multiprocessing.get_context("spawn").Pool(2) as pool:  # terminated on leaving
+            runs = pool.starmap_async(train_run, [(dataclasses.asdict(c), f"{tmp}/s{c.seed}")
+                                                  for c in configs])
+            runs.wait(None if limit_min is None else 60 * limit_min)
         wall = time.perf_counter() - t0
+        stopped = "" if runs.ready() else f", stopped at the limit of {limit_min:g} min"
         print(f"\n{gpt.arm.label}, Passive T-Maze T = {T}, {spec.title}, "
-              f"{len(configs)} seeds on 2 processes, each until its first evaluation with "
-              f"success 1.0: {wall / 60:.1f} min wall")
+              f"{'bf16' if bf16 else 'fp32'}, {len(configs)} seeds on 2 processes, each until "
+              f"its first evaluation with success 1.0: {wall / 60:.1f} min wall{stopped}")
         for c in configs:
-            last = read_log(f"{tmp}/s{c.seed}")[-1]
+            rows = read_log(f"{tmp}/s{c.seed}") if Path(f"{tmp}/s{c.seed}").exists() else []
+            if not rows:
+                print(f"  seed {c.seed}: not started")
+                continue
+            last = rows[-1]
             reached = "reached" if last["eval_success"] == 1.0 else "NOT reached"
             print(f"  seed {c.seed}: {reached} after {last['updates']:.0f} updates, "
-                  f"{last['episodes']:.0f} episodes, {last['wall_s']:.0f} s")
+                  f"{last['episodes']:.0f} episodes, {last['wall_s']:.0f} s "
+                  f"(last evaluation: success {last['eval_success']:.2f})")
 
 
 def main() -> None:
@@ -128,15 +141,23 @@ def main() -> None:
                         choices=["update", "first-success", "five-seeds"])
     parser.add_argument("--setting", default=SETTINGS[0], choices=SETTINGS,
                         help="the sweep or study setting whose GPT arm the five seeds train")
+    parser.add_argument("--fp32", action="store_true",
+                        help="float32 instead of the sweeps' bfloat16 autocast")
+    parser.add_argument("--limit-min", type=float, default=None,
+                        help="five-seeds: stop after this many minutes and report where each "
+                             "seed got (default: no limit)")
     args = parser.parse_args()
     parts = args.only or ["update", "first-success", "five-seeds"]
+    bf16 = not args.fp32
     torch.set_num_threads(1)
+    print(f"torch {torch.__version__}, CPU instruction set "
+          f"{torch.backends.cpu.get_cpu_capability()}, {'bf16' if bf16 else 'fp32'}")
     if "update" in parts:
-        print("ms per update, bf16, 1 thread (best of 3 means of 20)")
+        print(f"ms per update, {'bf16' if bf16 else 'fp32'}, 1 thread (best of 3 means of 20)")
         print(f"{'':<12} {'T':>4} {'batch 64 (paper)':>17} {'batch 32 (ours)':>16}")
         for arm in ARMS:
             for T in TS:
-                b64, b32 = (ms_per_update(T, arm.model(), b) for b in (64, 32))
+                b64, b32 = (ms_per_update(T, arm.model(), b, bf16) for b in (64, 32))
                 print(f"{arm.key:<12} {T:>4} {b64:17.1f} {b32:16.1f}")
         ours = get_experiment("passive-long").runs("full")[0].config().updates_per_episode
         print(f"updates per episode: paper 0.25 T ({', '.join(f'{T / 4:g}' for T in TS)} at "
@@ -147,7 +168,9 @@ def main() -> None:
         print_first_success(get_experiment("passive-long").title,
                             committed_logs("passive-long", None))
     if "five-seeds" in parts:
-        five_seeds(args.setting)
+        if args.limit_min is not None and not args.limit_min > 0:
+            parser.error(f"--limit-min must be > 0, got {args.limit_min}")
+        five_seeds(args.setting, bf16, args.limit_min)
 
 
 if __name__ == "__main__":

@@ -117,6 +117,7 @@ def agent_help() -> str:
 @command("train", "train one agent on one task (writes a run folder; resumes if it exists)")
 def _train(p: argparse.ArgumentParser) -> Runner:
     from memrl_core.agents import ALGOS
+    from memrl_core.agents.common import emulated_bf16_note
     from memrl_core.models import ModelConfig
     from memrl_core.train import TrainConfig, continue_run, train
 
@@ -164,6 +165,11 @@ def _train(p: argparse.ArgumentParser) -> Runner:
                 raise ValueError(f"--agent expects KEY=VALUE, got {item!r}")
             agent[key] = _parse_agent_value(ALGOS[kwargs["algo"]][1], key, raw)
         config = TrainConfig(**kwargs, model=model, agent=agent)
+        config.validate()
+        if config.agent_config().bf16 and config.device != "cuda":
+            note = emulated_bf16_note()
+            if note:
+                print(note, file=sys.stderr)
         if args.continue_from is not None and not (args.run_dir / "config.json").exists():
             continue_run(args.continue_from, config, args.run_dir)
         result = train(config, args.run_dir, progress=not args.no_progress)

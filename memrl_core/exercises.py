@@ -562,6 +562,19 @@ def _check_torch() -> str:
     return f"torch {torch.__version__}, {torch.get_num_threads()} threads, {cuda}"
 
 
+def _check_bf16() -> str:
+    import torch
+
+    from memrl_core.agents.common import cpu_has_native_bf16
+
+    isa = torch.backends.cpu.get_cpu_capability()
+    if cpu_has_native_bf16():
+        return f"native on this CPU ({isa}): the chapters' bf16 runs train at full speed"
+    return (f"emulated on this CPU ({isa}, no AMX or AVX-512-BF16): the chapters' runs, in "
+            "bf16, train an order of magnitude slower than the lab plan's times; time one "
+            "live run before the class")
+
+
 def _check_envs() -> str:
     import gymnasium as gym
 
@@ -623,7 +636,8 @@ def execution_seconds(notebook: str | Path) -> float:
 
 
 SETUP_CHECKS: dict[str, Callable[[], str]] = {
-    "Python": _check_python, "torch": _check_torch, "environments": _check_envs,
+    "Python": _check_python, "torch": _check_torch, "bfloat16": _check_bf16,
+    "environments": _check_envs,
     "MuJoCo": _check_mujoco, "length calculators": _check_lengths, "widgets": _check_widgets,
 }
 """What a lab needs, each a function that returns what it found or raises what is wrong."""

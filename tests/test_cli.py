@@ -63,5 +63,53 @@ def test_check_command_reports_every_lab_requirement(capsys):
     from memrl_core.exercises import SETUP_CHECKS
 
     assert main(["check"]) == 0
-    lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == len(SETUP_CHECKS) and all("FAILED" not in line for line in lines)
+    rows = [line for line in capsys.readouterr().out.strip().splitlines()
+            if not line.startswith(" ")]  # a long row wraps onto indented lines
+    assert len(rows) == len(SETUP_CHECKS) and all(row.startswith("ok ") for row in rows)
+
+
+def test_native_bf16_is_what_the_cpu_flags_say():
+    """``cpu_has_native_bf16`` agrees with the kernel's list of the CPU's features: AMX tiles
+    or AVX-512-BF16."""
+    from pathlib import Path
+
+    from memrl_core.agents.common import cpu_has_native_bf16
+
+    cpuinfo = Path("/proc/cpuinfo")
+    if not cpuinfo.exists():
+        pytest.skip("no /proc/cpuinfo on this system")
+    flags = next(line for line in cpuinfo.read_text().splitlines()
+                 if line.startswith("flags")).split()
+    assert cpu_has_native_bf16() == ("amx_tile" in flags or "avx512_bf16" in flags)
+
+
+@pytest.mark.parametrize("native, bf16, noted", [
+    (False, "true", True), (False, "false", False), (True, "true", False)])
+def test_train_notes_emulated_bf16(tmp_path, capsys, monkeypatch, native, bf16, noted):
+    """``train`` says in one line when the run asks for bf16 on a CPU that emulates it."""
+    import torch
+
+    import memrl_core.agents.common as common
+
+    monkeypatch.setattr(common, "cpu_has_native_bf16", lambda: native)
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert main(["train", "--run-dir", str(tmp_path / "run"), "--T", "4", "--num-episodes",
+                 "2", "--eval-every", "1", "--no-progress", "--agent", f"bf16={bf16}"]) == 0
+    assert ("bf16 autocast, which this CPU" in capsys.readouterr().err) == noted
+
+
+def test_reproduce_notes_emulated_bf16_for_local_runs(tmp_path, capsys, monkeypatch):
+    """``reproduce`` says it, in its log, when runs it is about to train on the local
+    executor use bf16 (every T-Maze spec does); a dry run trains nothing."""
+    import torch
+
+    import memrl_core.agents.common as common
+
+    monkeypatch.setattr(common, "cpu_has_native_bf16", lambda: False)
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    argv = ["reproduce", "passive-tmaze", "--dry-run", "--work-root", str(tmp_path)]
+    assert main(argv) == 0
+    assert "bf16 autocast, which this CPU" in capsys.readouterr().out
+    monkeypatch.setattr(common, "cpu_has_native_bf16", lambda: True)
+    assert main(argv) == 0
+    assert "bf16" not in capsys.readouterr().out

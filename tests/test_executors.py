@@ -1,8 +1,8 @@
-"""The executors of ``reproduce`` (memrl_core.experiments.executors): the quick Passive T-Maze
-sweep gives the same results/ files on a real local Ray instance and through submitit's local
-executor as on the local pool; a driver killed with ``kill -9`` mid-sweep on Ray and started
-again trains no finished run twice and loses no result; the sbatch script of a Slurm sweep;
-the options checked before any work."""
+"""The executors of ``reproduce`` (memrl_core.experiments.executors): a small Passive T-Maze
+sweep (both encoders) gives the same results/ files on a real local Ray instance and through
+submitit's local executor as on the local pool; a driver killed with ``kill -9`` mid-sweep
+on Ray and started again trains no finished run twice and loses no result; the sbatch script
+of a Slurm sweep; the options checked before any work."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ import ray
 import torch
 
 from memrl_core.__main__ import main
-from memrl_core.experiments import get_experiment, reproduce
+from memrl_core.experiments import EXPERIMENTS, reproduce, specs
 from memrl_core.experiments.executors import (
     Finished,
     LocalPool,
@@ -35,6 +35,12 @@ from memrl_core.train import run_dir_lock
 
 torch.set_num_threads(1)
 TIMING_KEYS = ("wall_s", "cpu_s")  # the only fields that may differ between two sweeps
+BOTH = specs.ExperimentSpec(  # one run per encoder, in float32 (as fast on any CPU)
+    name="tiny-both", title="tiny, both encoders", sweep="T", env=specs.PASSIVE, algo="ddqn",
+    arms=(specs.LSTM, specs.GPT_1),
+    quick=specs.Budget(grid=(4,), seeds=(0,), num_episodes=40, eval_every=5),
+    full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
+    agent=(), reference=0.5, reference_label="Markovian")
 
 
 @pytest.fixture(scope="module")
@@ -68,15 +74,16 @@ def _meta(path: Path) -> dict:
 
 def _sweep(root: Path, executor=None) -> Path:
     logs: list[str] = []
-    assert reproduce(["passive-tmaze"], "quick", workers=2, results_root=root / "res",
+    assert reproduce([BOTH.name], "quick", workers=2, results_root=root / "res",
                      work_root=root / "work", log=logs.append, executor=executor) == []
     assert "2 runs, 0 finished, 2 to train" in logs[0]
-    return root / "res" / "passive-tmaze"
+    return root / "res" / BOTH.name
 
 
-def test_sweep_gives_the_same_results_on_ray_submitit_and_the_local_pool(tmp_path, ray_address):
-    spec = get_experiment("passive-tmaze")
-    run_ids = sorted(run.run_id for run in spec.runs("quick"))
+def test_sweep_gives_the_same_results_on_ray_submitit_and_the_local_pool(tmp_path, ray_address,
+                                                                          monkeypatch):
+    monkeypatch.setitem(EXPERIMENTS, BOTH.name, BOTH)
+    run_ids = sorted(run.run_id for run in BOTH.runs("quick"))
     reference = _sweep(tmp_path / "local")
     assert sorted(p.name for p in reference.iterdir()) == [
         ".lock", *(f"{r}.csv" for r in run_ids), "runs.json"]  # .lock: the driver's lock
@@ -112,7 +119,7 @@ EXPERIMENTS["tiny"] = specs.ExperimentSpec(
     quick=specs.Budget(grid=(4,), seeds=(0, 1, 2), num_episodes={EPISODES},
                        eval_every={EVAL_EVERY}),
     full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
-    reference=0.5, reference_label="Markovian")
+    agent=(), reference=0.5, reference_label="Markovian")
 root, address = Path(sys.argv[1]), sys.argv[2]
 failed = reproduce(["tiny"], "quick", results_root=root / "res", work_root=root / "work",
                    executor=make_executor("ray", ray_address=address))

@@ -213,8 +213,9 @@ def test_setup_check_reports_every_check(capsys):
     found = setup_check()
     assert set(found) == set(SETUP_CHECKS)
     assert all(ok for ok, _ in found.values()), found  # the locked environment has everything
-    lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == len(SETUP_CHECKS) and lines[0].startswith("ok     Python: Python 3.")
+    rows = [line for line in capsys.readouterr().out.splitlines()
+            if not line.startswith(" ")]  # a long row wraps onto indented lines
+    assert len(rows) == len(SETUP_CHECKS) and rows[0].startswith("ok     Python: Python 3.")
 
 
 def test_setup_check_goes_on_after_a_failure(capsys):

@@ -8,6 +8,7 @@ import gymnasium as gym
 import pytest
 import torch
 
+from memrl_core.agents.common import cpu_has_native_bf16
 from memrl_core.models import (
     SEQ_ENCODERS,
     GPTEncoder,
@@ -240,7 +241,9 @@ def test_lstm_under_bf16_autocast_matches_the_plain_lstm_in_bfloat16(layers):
     x = torch.randn(5, 9, 12)
     with torch.autocast("cpu", dtype=torch.bfloat16):
         z = enc(x)
-        z_autocast, _ = enc.lstm(x)  # autocast's own LSTM path: the same numbers, slower
+        # autocast's own LSTM path, oneDNN's bfloat16 LSTM: the same numbers, slower; a CPU
+        # without native bfloat16 has no such primitive (autocast's path fails there)
+        z_autocast = enc.lstm(x)[0] if cpu_has_native_bf16() else z
     z_ref, _ = ref(x.to(torch.bfloat16))
     assert z.dtype == torch.bfloat16
     torch.testing.assert_close(z, z_ref, rtol=0, atol=0)

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from float32 import in_float32
 
 import memrl_core.envs  # noqa: F401  (registers the memrl/ ids)
 from memrl_core.agents import ALGOS
@@ -154,11 +155,12 @@ def test_bad_budgets_raise(change, match):
 
 def test_quick_budget_reproduces_end_to_end(tmp_path):
     """The quick grid (Pendulum-P, LSTM and GPT, one seed) trains through the trainer, is
-    exported as results, loads back, and a second call trains nothing."""
+    exported as results, loads back, and a second call trains nothing (in float32)."""
     logs: list[str] = []
-    assert reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
-                     work_root=tmp_path / "work", log=logs.append) == []
-    res = load_results("occlusion", "quick", root=tmp_path / "res")
+    with in_float32("occlusion"):
+        assert reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
+                         work_root=tmp_path / "work", log=logs.append) == []
+        res = load_results("occlusion", "quick", root=tmp_path / "res")
     t = OCCLUSION.quick.train(PENDULUM_P)
     round_steps = t["num_envs"] * 200  # episodes played together, 200 steps each
     expected_rows = list(range(0, math.ceil(t["env_steps"] / round_steps) * round_steps + 1,
@@ -174,8 +176,9 @@ def test_quick_budget_reproduces_end_to_end(tmp_path):
     rows = summary_table(res)
     assert [(r["task"], r["seeds"]) for r in rows] == [("Pendulum-P", 1), ("Pendulum-P", 1)]
     logs.clear()
-    reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
-              work_root=tmp_path / "work", log=logs.append)
+    with in_float32("occlusion"):
+        reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
+                  work_root=tmp_path / "work", log=logs.append)
     assert "2 finished, 0 to train" in logs[0]
 
 

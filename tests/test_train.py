@@ -157,9 +157,10 @@ def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder):
 @pytest.mark.slow
 def test_bf16_autocast_learns_the_same(tmp_path):
     """Mixed precision must not change what is learned: GPT with bf16 autocast also solves
-    Passive T-Maze T = 6 within the same budget as the fp32 test above."""
+    Passive T-Maze T = 6 within the same budget as the fp32 test above (it stops at its first
+    solving evaluation: on a CPU that emulates bfloat16 the whole budget takes minutes)."""
     cfg = small(encoder="gpt", num_episodes=320, eval_every=80, eval_episodes=10,
-                agent={"bf16": True})
+                agent={"bf16": True}, target_return=1.0)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
 
@@ -360,7 +361,7 @@ tiny = specs.ExperimentSpec(
     arms=(specs.Arm("lstm"),),
     quick=specs.Budget(grid=(4,), seeds=(0, 1), num_episodes=10**8, eval_every=5),
     full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
-    reference=0.5, reference_label="Markovian")
+    agent=(), reference=0.5, reference_label="Markovian")
 EXPERIMENTS["tiny"] = tiny
 root = Path(sys.argv[1])
 reproduce(["tiny"], "quick", workers=2, results_root=root / "res", work_root=root / "work")

@@ -34,7 +34,8 @@ class RLConfig:
     grad_clip: float = field(default=1.0, metadata={
         "help": "max global gradient norm, 0 = no clipping"})
     bf16: bool = field(default=False, metadata={
-        "help": "bfloat16 autocast for the update's forward passes (CPU AMX / CUDA)"})
+        "help": "bfloat16 autocast for the update's forward passes (CPU AMX / CUDA; a CPU "
+                "without AMX or AVX-512-BF16 emulates it, an order of magnitude slower)"})
 
     def validate(self) -> None:
         if not self.hidden or min(self.hidden) < 1:
@@ -74,6 +75,26 @@ def autocast(enabled: bool, device: torch.device) -> contextlib.AbstractContextM
     if not enabled:
         return contextlib.nullcontext()
     return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
+
+
+def cpu_has_native_bf16() -> bool:
+    """Whether this CPU computes in bfloat16 natively (AMX or AVX-512-BF16), as PyTorch's CPU
+    kernels detect it. Where it does not (AVX2 only, as most laptops), bfloat16 is emulated and
+    ``bf16`` autocast makes an update an order of magnitude slower instead of faster
+    (``benchmarks/bench_agents.py --only update --bf16 0 1`` measures both)."""
+    cpu = torch.cpu
+    return bool(cpu._is_amx_tile_supported() or cpu._is_avx512_bf16_supported())
+
+
+def emulated_bf16_note() -> str:
+    """A one-line note for runs about to train in ``bf16`` on this machine when its CPU
+    emulates bfloat16 and it has no CUDA; ``""`` when bfloat16 is native here."""
+    if torch.cuda.is_available() or cpu_has_native_bf16():
+        return ""
+    return (f"note: these runs use bf16 autocast, which this CPU "
+            f"({torch.backends.cpu.get_cpu_capability()}, no AMX or AVX-512-BF16) emulates: "
+            "they train an order of magnitude slower than in float32 and than the wall times "
+            "in results/")
 
 
 def optimise(

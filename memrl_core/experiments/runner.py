@@ -38,6 +38,7 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
+from memrl_core.agents.common import emulated_bf16_note
 from memrl_core.experiments.executors import Executor, LocalPool
 from memrl_core.experiments.junction import readout_run
 from memrl_core.experiments.results import (
@@ -299,6 +300,11 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
     log(f"reproduce {', '.join(experiments)} ({budget}): {len(runs)} runs, "
         f"{len(runs) - unfinished} finished, {len(todo)} to train on {executor.describe()}"
         + (f" ({unfinished - len(todo)} more not matched by only)" if only else ""))
+    if isinstance(executor, LocalPool) and any(
+            runs[rid].config().agent_config().bf16 for rid in todo):
+        note = emulated_bf16_note()
+        if note:
+            log(note)
     if dry_run:
         log(f"dry run: {len(exports)} finished run(s) to export; would train, in order:"
             + "".join(f"\n  {rid}" for rid in todo))

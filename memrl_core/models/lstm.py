@@ -9,8 +9,9 @@ casts the weights and the input to bfloat16 itself and runs the LSTM with autoca
 autocast's own LSTM path runs the recurrence twice: measured here (batch 64, 22 steps, forward
 and backward, one thread) this path took 2.3 times less time, and a whole DDQN update about 12%
 less (``benchmarks/bench_agents.py --lstm-path``). It computes the same numbers as autocast's
-path, bit for bit (tested). The weights stay float32; the casts are differentiable, so their
-gradients arrive in float32.
+path, bit for bit (tested), and it also runs on a CPU without native bfloat16, where oneDNN has
+no bfloat16 LSTM and autocast's path fails. The weights stay float32; the casts are
+differentiable, so their gradients arrive in float32.
 """
 
 from __future__ import annotations
