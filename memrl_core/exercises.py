@@ -569,10 +569,9 @@ def _check_bf16() -> str:
 
     isa = torch.backends.cpu.get_cpu_capability()
     if cpu_has_native_bf16():
-        return f"native on this CPU ({isa}): the chapters' bf16 runs train at full speed"
-    return (f"emulated on this CPU ({isa}, no AMX or AVX-512-BF16): the chapters' runs, in "
-            "bf16, train an order of magnitude slower than the lab plan's times; time one "
-            "live run before the class")
+        return f"native on this CPU ({isa}): the full-budget sweeps (bf16) train at speed"
+    return (f"emulated on this CPU ({isa}, no AMX or AVX-512-BF16): the full-budget sweeps "
+            "(bf16) would train an order of magnitude slower; the live runs (float32) do not")
 
 
 def _check_envs() -> str:

@@ -100,16 +100,24 @@ def test_train_notes_emulated_bf16(tmp_path, capsys, monkeypatch, native, bf16, 
 
 def test_reproduce_notes_emulated_bf16_for_local_runs(tmp_path, capsys, monkeypatch):
     """``reproduce`` says it, in its log, when runs it is about to train on the local
-    executor use bf16 (every T-Maze spec does); a dry run trains nothing."""
+    executor use bf16 (the full budgets; quick runs train in float32); a dry run trains
+    nothing."""
     import torch
 
     import memrl_core.agents.common as common
+    from memrl_core.experiments import EXPERIMENTS, specs
 
-    monkeypatch.setattr(common, "cpu_has_native_bf16", lambda: False)
+    tiny = specs.ExperimentSpec(
+        name="tiny-bf16", title="tiny", sweep="T", env=specs.PASSIVE, algo="ddqn",
+        arms=(specs.LSTM,), quick=specs.Budget(grid=(4,), seeds=(0,), eval_every=5,
+                                               num_episodes=10),
+        full=specs.Budget(grid=(4,), seeds=(0,), eval_every=5, num_episodes=10),
+        reference=0.5, reference_label="Markovian")  # the default agent: bf16
+    monkeypatch.setitem(EXPERIMENTS, tiny.name, tiny)
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
-    argv = ["reproduce", "passive-tmaze", "--dry-run", "--work-root", str(tmp_path)]
-    assert main(argv) == 0
-    assert "bf16 autocast, which this CPU" in capsys.readouterr().out
-    monkeypatch.setattr(common, "cpu_has_native_bf16", lambda: True)
-    assert main(argv) == 0
-    assert "bf16" not in capsys.readouterr().out
+    argv = ["reproduce", tiny.name, "--dry-run", "--work-root", str(tmp_path)]
+    for budget, native, noted in (("full", False, True), ("quick", False, False),
+                                  ("full", True, False)):
+        monkeypatch.setattr(common, "cpu_has_native_bf16", lambda native=native: native)
+        assert main([*argv, "--budget", budget]) == 0
+        assert ("bf16 autocast, which this CPU" in capsys.readouterr().out) == noted

@@ -358,6 +358,18 @@ def test_runs_trained_before_are_saved_before_training_starts(tiny, tmp_path):
     assert (tmp_path / "res" / "tiny" / f"{first.run_id}.csv").exists()
 
 
+@pytest.mark.parametrize("name", sorted(EXPERIMENTS))
+def test_quick_runs_train_in_float32_and_full_runs_as_the_spec_says(name):
+    """The quick budget (CI, the chapters' live runs) leaves ``bf16`` out, whatever the spec;
+    the full budget keeps every agent setting of the spec, ``bf16`` included."""
+    spec = EXPERIMENTS[name]
+    for run in spec.runs("quick"):
+        assert run.config().agent == {k: v for k, v in spec.agent if k != "bf16"}
+        assert run.config().agent_config().bf16 is False
+    for run in spec.runs("full"):
+        assert run.config().agent == dict(spec.agent)
+
+
 def test_only_trains_the_matching_runs_and_a_dry_run_writes_nothing(tiny, tmp_path):
     """``only`` trains the unfinished runs whose id matches a pattern and leaves the others
     for a later call; a pattern that matches no run is refused before anything is written;

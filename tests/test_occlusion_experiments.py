@@ -10,7 +10,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from float32 import in_float32
 
 import memrl_core.envs  # noqa: F401  (registers the memrl/ ids)
 from memrl_core.agents import ALGOS
@@ -155,12 +154,11 @@ def test_bad_budgets_raise(change, match):
 
 def test_quick_budget_reproduces_end_to_end(tmp_path):
     """The quick grid (Pendulum-P, LSTM and GPT, one seed) trains through the trainer, is
-    exported as results, loads back, and a second call trains nothing (in float32)."""
+    exported as results, loads back, and a second call trains nothing."""
     logs: list[str] = []
-    with in_float32("occlusion"):
-        assert reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
-                         work_root=tmp_path / "work", log=logs.append) == []
-        res = load_results("occlusion", "quick", root=tmp_path / "res")
+    assert reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
+                     work_root=tmp_path / "work", log=logs.append) == []
+    res = load_results("occlusion", "quick", root=tmp_path / "res")
     t = OCCLUSION.quick.train(PENDULUM_P)
     round_steps = t["num_envs"] * 200  # episodes played together, 200 steps each
     expected_rows = list(range(0, math.ceil(t["env_steps"] / round_steps) * round_steps + 1,
@@ -176,9 +174,8 @@ def test_quick_budget_reproduces_end_to_end(tmp_path):
     rows = summary_table(res)
     assert [(r["task"], r["seeds"]) for r in rows] == [("Pendulum-P", 1), ("Pendulum-P", 1)]
     logs.clear()
-    with in_float32("occlusion"):
-        reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
-                  work_root=tmp_path / "work", log=logs.append)
+    reproduce(["occlusion"], "quick", workers=1, results_root=tmp_path / "res",
+              work_root=tmp_path / "work", log=logs.append)
     assert "2 finished, 0 to train" in logs[0]
 
 

@@ -10,7 +10,6 @@ import matplotlib
 import numpy as np
 import pytest
 import torch
-from float32 import in_float32
 from gymnasium.utils.env_checker import check_env
 
 from memrl_core.envs.channels_first import ChannelsFirst, make_channels_first
@@ -157,13 +156,11 @@ def test_agent_is_the_papers_cnn_with_a_shared_encoder_and_frozen_critic():
 # ------------------------------------------------------------------ a short real run
 @pytest.fixture(scope="module")
 def quick_results(tmp_path_factory):
-    """The quick visual-match sweep, trained in float32 (the tests read counts and files)."""
     root = tmp_path_factory.mktemp("pixel")
-    with in_float32("visual-match"):
-        failed = reproduce(["visual-match"], "quick", 1, results_root=root / "results",
-                           work_root=root / "work", log=lambda s: None)
-        assert failed == []
-        yield root
+    failed = reproduce(["visual-match"], "quick", 1, results_root=root / "results",
+                       work_root=root / "work", log=lambda s: None)
+    assert failed == []
+    return root
 
 
 def test_quick_visual_match_runs_end_to_end_and_logs_success(quick_results):

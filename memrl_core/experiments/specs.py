@@ -16,6 +16,10 @@ The grid, the seeds and each run's training budget form a :class:`Budget`; each 
 * ``quick``: seconds to a minute, for CI and for the live widgets of the chapters;
 * ``full``: what produced the committed results in ``results/<experiment>/``.
 
+A spec's ``agent`` settings hold for both budgets, but for ``bf16``: ``quick`` runs train in
+float32, so that they take seconds on any CPU (one without AMX or AVX-512-BF16, as most
+laptops, emulates bfloat16 an order of magnitude slower than float32).
+
 :meth:`ExperimentSpec.runs` unrolls a spec into its table of runs, one :class:`RunSpec` row
 per (arm, grid value, seed), whose :meth:`RunSpec.config` is a
 :class:`~memrl_core.train.TrainConfig`. Runs are named by what they train, not by the
@@ -299,8 +303,8 @@ class ExperimentSpec:
         """The run of ``arm`` with ``seed`` at grid value ``value``, trained with the budget
         ``budget`` (``value`` may lie off its grid: a live run at another ``T``)."""
         b = self.budget(budget)
-        train: dict[str, Any] = {"algo": self.algo, **b.train(value),
-                                 "agent": dict(self.agent)}
+        agent = {k: v for k, v in self.agent if budget == "full" or k != "bf16"}
+        train: dict[str, Any] = {"algo": self.algo, **b.train(value), "agent": agent}
         if self.sweep == "T":
             env, T, point = self.env, int(value), f"-T{value}"
             train["T"] = T
