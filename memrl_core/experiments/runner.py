@@ -17,9 +17,9 @@ uses it and that experiment's ``runs.json`` is rewritten (layout: :mod:`.results
 the T-Mazes, what the final agent reads at the junction (:mod:`.junction`). :func:`refresh`
 rewrites those records from the finished run folders without training.
 
-A run that another experiment shares and whose results hold (a fresh checkout, with no run
-folders) is copied from them. ``only`` trains a subset of the unfinished runs (patterns of run
-ids); ``dry_run`` lists what would train.
+A run that another experiment shares is copied from that experiment's results when they hold
+it, so that a fresh checkout (no run folders) does not train it again. ``only`` trains a subset
+of the unfinished runs (patterns of run ids); ``dry_run`` lists what would train.
 
 A run of an experiment that continues another (``ExperimentSpec.continues``) starts from the
 other's finished run of the same arm, grid value and seed, which is trained first if need be.
