@@ -35,12 +35,12 @@ from memrl_core.train import run_dir_lock
 
 torch.set_num_threads(1)
 TIMING_KEYS = ("wall_s", "cpu_s")  # the only fields that may differ between two sweeps
-BOTH = specs.ExperimentSpec(  # one run per encoder, in float32 (as fast on any CPU)
+BOTH = specs.ExperimentSpec(  # one quick run per encoder
     name="tiny-both", title="tiny, both encoders", sweep="T", env=specs.PASSIVE, algo="ddqn",
     arms=(specs.LSTM, specs.GPT_1),
     quick=specs.Budget(grid=(4,), seeds=(0,), num_episodes=40, eval_every=5),
     full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
-    agent=(), reference=0.5, reference_label="Markovian")
+    reference=0.5, reference_label="Markovian")
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +119,7 @@ EXPERIMENTS["tiny"] = specs.ExperimentSpec(
     quick=specs.Budget(grid=(4,), seeds=(0, 1, 2), num_episodes={EPISODES},
                        eval_every={EVAL_EVERY}),
     full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
-    agent=(), reference=0.5, reference_label="Markovian")
+    reference=0.5, reference_label="Markovian")
 root, address = Path(sys.argv[1]), sys.argv[2]
 failed = reproduce(["tiny"], "quick", results_root=root / "res", work_root=root / "work",
                    executor=make_executor("ray", ray_address=address))

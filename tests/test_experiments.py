@@ -52,7 +52,7 @@ TINY = ExperimentSpec(
     arms=(Arm("lstm"),),
     quick=Budget(grid=(T_TINY,), seeds=(0, 1), num_episodes=20, eval_every=5),
     full=Budget(grid=(T_TINY,), seeds=(0,), num_episodes=200, eval_every=5),
-    agent=(), reference=0.5, reference_label="Markovian")  # float32: as fast on any CPU
+    agent=(), reference=0.5, reference_label="Markovian")  # its full budget in float32 too
 
 
 @pytest.fixture
@@ -423,8 +423,8 @@ def test_reproduce_continues_a_run_after_training_its_source(tiny, tmp_path, mon
         name="tiny-more", title="tiny, continued", sweep="T", env=specs_module.PASSIVE,
         algo="ddqn", arms=TINY.arms, quick=dataclasses.replace(TINY.quick, seeds=(1,),
                                                                  num_episodes=40),
-        full=TINY.full, agent=TINY.agent, reference=0.5, reference_label="Markovian",
-        label="more", continues="tiny")
+        full=TINY.full, reference=0.5, reference_label="Markovian", label="more",
+        continues="tiny")
     monkeypatch.setitem(EXPERIMENTS, "tiny-more", more)
     assert reproduce(["tiny-more"], "quick", workers=1, results_root=tmp_path / "res",
                      work_root=tmp_path / "work", log=lambda s: None) == []

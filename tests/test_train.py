@@ -361,7 +361,7 @@ tiny = specs.ExperimentSpec(
     arms=(specs.Arm("lstm"),),
     quick=specs.Budget(grid=(4,), seeds=(0, 1), num_episodes=10**8, eval_every=5),
     full=specs.Budget(grid=(4,), seeds=(0,), num_episodes=10, eval_every=5),
-    agent=(), reference=0.5, reference_label="Markovian")
+    reference=0.5, reference_label="Markovian")
 EXPERIMENTS["tiny"] = tiny
 root = Path(sys.argv[1])
 reproduce(["tiny"], "quick", workers=2, results_root=root / "res", work_root=root / "work")

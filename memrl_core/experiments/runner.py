@@ -268,8 +268,8 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
     for name in EXPERIMENTS:  # the results of other experiments that share a run
         if name not in folders and any(r.run_id in runs for r in EXPERIMENTS[name].runs(budget)):
             other = _ResultsFolder(name, budget, results_root)
-            for rid in other.meta["runs"]:
-                holders.setdefault(rid, []).append(other)
+            for rid in set(other.meta["runs"]) & set(runs):
+                holders[rid].append(other)
     todo: list[str] = []
     # (run id, experiment, the results to copy it from or None: from its run folder)
     exports: list[tuple[str, str, _ResultsFolder | None]] = []
@@ -277,7 +277,7 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
         need = [n for n in users[rid] if not folders[n].has(run)]
         if not need:
             continue
-        have = [f for f in holders.get(rid, []) if f.has(run)]
+        have = [f for f in holders[rid] if f.has(run)]
         if have:  # in the results of an experiment that shares it: its folder is not needed
             exports += [(rid, n, have[0]) for n in need]
             continue
