@@ -207,6 +207,11 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
     p.add_argument("--dry-run", action="store_true",
                    help="print the runs that would train, in their order, and exit: nothing "
                         "trains and nothing is written")
+    p.add_argument("--fp32", action="store_true",
+                   help="train in float32 the runs that the specs give bfloat16 autocast, for "
+                        "a CPU without AMX or AVX-512-BF16 (it emulates bfloat16, an order of "
+                        "magnitude slower); results hold runs of either arithmetic, each "
+                        "with its config")
     p.add_argument("--ray-address", default=None,
                    help="ray: the cluster to run on, auto or HOST:PORT or ray://HOST:PORT "
                         "(default: a local Ray instance)")
@@ -230,7 +235,7 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
             partition=args.partition, time_min=args.time_min, work_root=args.work_root)
         return 1 if reproduce(names, args.budget, work_root=args.work_root,
                               executor=executor, only=args.only,
-                              dry_run=args.dry_run) else 0
+                              dry_run=args.dry_run, float32=args.fp32) else 0
 
     return run
 

@@ -59,6 +59,7 @@ import torch
 
 import memrl_core
 from memrl_core.agents import ALGOS, NonFiniteError, SequenceAgent
+from memrl_core.agents.common import cpu_has_native_bf16
 from memrl_core.checks import (
     MAX_BATCH,
     MAX_COUNT,
@@ -381,9 +382,13 @@ def _versions() -> dict[str, str]:
 
 
 def _hardware(device: torch.device) -> dict[str, Any]:
+    """The machine a run trains on; ``cpu_capability`` is the instruction set that PyTorch's
+    CPU kernels use (``AVX2``, ``AVX512``; with AMX or AVX-512-BF16 bfloat16 is native)."""
     hw: dict[str, Any] = {"machine": platform.machine(), "processor": platform.processor(),
                           "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
-                          "platform": platform.platform()}
+                          "platform": platform.platform(),
+                          "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+                          "native_bf16": cpu_has_native_bf16()}
     if device.type == "cuda":
         hw["gpu"] = torch.cuda.get_device_name(device)
     return hw
@@ -403,6 +408,21 @@ def same_config(saved: dict[str, Any], config: TrainConfig) -> bool:
         return False
 
 
+def same_run(saved: dict[str, Any], config: TrainConfig) -> bool:
+    """Whether ``saved`` is ``config`` up to its arithmetic (:func:`same_config` with the
+    agent's ``bf16`` aside): the same task, protocol, networks and seed, trained in bfloat16
+    autocast or in float32, as two CPUs of different instruction sets train it with
+    different rounding. A sweep's results hold a run in either."""
+    def float32(c: TrainConfig) -> TrainConfig:
+        return dataclasses.replace(c, agent={k: v for k, v in c.agent.items() if k != "bf16"})
+
+    try:
+        return same_config(dataclasses.asdict(float32(TrainConfig.from_json(saved))),
+                           float32(config))
+    except (TypeError, ValueError):
+        return False
+
+
 def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
     """Raise ``ValueError`` if ``run_dir/config.json`` holds a run of another config (a finished
     or a half-done one): its log and checkpoint must not be reused or mixed with this one."""
@@ -412,6 +432,10 @@ def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
         if not isinstance(meta, dict) or not isinstance(meta.get("config"), dict):
             raise RunDirError(f"{meta_path} is damaged (no \"config\" object); restore or "
                               "delete it")
+        if same_run(meta["config"], config) and not same_config(meta["config"], config):
+            raise RunDirError(f"{run_dir} holds this run in the other arithmetic (bf16 "
+                              "autocast on or off); go on in its arithmetic (reproduce "
+                              "--fp32 or not, as it was started) or delete it")
         if not same_config(meta["config"], config):
             raise RunDirError(f"{run_dir} holds a run of a different config; use a new run_dir "
                               "(or delete that one to train it again)")

@@ -100,8 +100,8 @@ def test_train_notes_emulated_bf16(tmp_path, capsys, monkeypatch, native, bf16, 
 
 def test_reproduce_notes_emulated_bf16_for_local_runs(tmp_path, capsys, monkeypatch):
     """``reproduce`` says it, in its log, when runs it is about to train on the local
-    executor use bf16 (the full budgets; quick runs train in float32); a dry run trains
-    nothing."""
+    executor use bf16 (the full budgets; quick runs train in float32), and not with
+    ``--fp32``; a dry run trains nothing."""
     import torch
 
     import memrl_core.agents.common as common
@@ -116,8 +116,11 @@ def test_reproduce_notes_emulated_bf16_for_local_runs(tmp_path, capsys, monkeypa
     monkeypatch.setitem(EXPERIMENTS, tiny.name, tiny)
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
     argv = ["reproduce", tiny.name, "--dry-run", "--work-root", str(tmp_path)]
-    for budget, native, noted in (("full", False, True), ("quick", False, False),
-                                  ("full", True, False)):
+    for budget, native, fp32, noted in (("full", False, [], True), ("quick", False, [], False),
+                                        ("full", True, [], False),
+                                        ("full", False, ["--fp32"], False)):
         monkeypatch.setattr(common, "cpu_has_native_bf16", lambda native=native: native)
-        assert main([*argv, "--budget", budget]) == 0
-        assert ("bf16 autocast, which this CPU" in capsys.readouterr().out) == noted
+        assert main([*argv, "--budget", budget, *fp32]) == 0
+        out = capsys.readouterr().out
+        assert ("bf16 autocast, which this CPU" in out) == noted
+        assert ("--fp32 trains them in float32" in out) == noted

@@ -370,6 +370,20 @@ def test_quick_runs_train_in_float32_and_full_runs_as_the_spec_says(name):
         assert run.config().agent == dict(spec.agent)
 
 
+def test_a_run_in_float32_differs_from_its_spec_in_bf16_alone():
+    """``in_float32`` turns bf16 autocast off in a run and in the run it continues, and
+    changes nothing else of either config."""
+    from memrl_core.experiments.specs import PASSIVE_LONG_CONTINUED
+
+    run = PASSIVE_LONG_CONTINUED.runs("full")[0]
+    fp32 = run.in_float32()
+    for a, b in ((run, fp32), (run.source, fp32.source)):
+        assert a.config().agent == {"batch_size": 32, "bf16": True, "lr": 1e-3}
+        assert b.config().agent == {"batch_size": 32, "lr": 1e-3}
+        assert dataclasses.replace(b.config(), agent=a.config().agent) == a.config()
+        assert b.run_id == a.run_id
+
+
 def test_only_trains_the_matching_runs_and_a_dry_run_writes_nothing(tiny, tmp_path):
     """``only`` trains the unfinished runs whose id matches a pattern and leaves the others
     for a later call; a pattern that matches no run is refused before anything is written;
@@ -393,6 +407,36 @@ def test_only_trains_the_matching_runs_and_a_dry_run_writes_nothing(tiny, tmp_pa
     assert "1 finished, 1 to train" in logs[0]
     meta = json.loads((tmp_path / "res" / "tiny" / "runs.json").read_text())
     assert sorted(meta["runs"]) == ["passive-T4-lstm-1l-s0", "passive-T4-lstm-1l-s1"]
+
+
+def test_fp32_trains_a_bf16_spec_in_float32_and_either_arithmetic_counts_as_finished(
+        tiny, tmp_path, monkeypatch):
+    """``float32`` trains the runs of a spec that asks for bf16 with autocast off (their
+    records say so); the spec then counts them as finished, with or without ``float32``, and
+    reads them as its results; a half-done folder is not resumed in the other arithmetic."""
+    short = dataclasses.replace(TINY.full, num_episodes=10)
+    monkeypatch.setitem(EXPERIMENTS, "tiny", dataclasses.replace(
+        TINY, full=short, agent=(("bf16", True), ("lr", 1e-3))))
+    kw = {"results_root": tmp_path / "res", "work_root": tmp_path / "work", "workers": 1}
+    logs: list[str] = []
+    reproduce(["tiny"], "full", float32=True, log=logs.append, **kw)
+    assert "0 finished, 1 to train" in logs[0]
+    (run_id, m), = json.loads((tmp_path / "res" / "tiny" / "runs.json").read_text())[
+        "runs"].items()
+    assert m["config"]["agent"] == {"lr": 1e-3}  # bf16 left out: float32, the default
+    assert m["hardware"]["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    saved = json.loads((tmp_path / "work" / "full" / run_id / "config.json").read_text())
+    assert saved["config"]["agent"] == {"lr": 1e-3}
+    for float32 in (False, True):
+        logs.clear()
+        reproduce(["tiny"], "full", float32=float32, dry_run=True, log=logs.append, **kw)
+        assert "1 finished, 0 to train" in logs[0]
+    assert [r.run_id for r in load_results("tiny", "full", root=tmp_path / "res").runs] == [
+        run_id]
+    (tmp_path / "work" / "full" / run_id / "done").unlink()  # as if killed mid-way
+    with pytest.raises(RunDirError, match="holds this run in the other arithmetic"):
+        reproduce(["tiny"], "full", results_root=tmp_path / "res2",
+                  work_root=tmp_path / "work", workers=1, log=lambda s: None)
 
 
 def test_a_shared_run_is_taken_from_the_results_that_hold_it(tiny, tmp_path, monkeypatch):
@@ -544,6 +588,28 @@ def test_milestone_table_spans_the_seeds_that_got_there():
     assert "LSTM" not in lines  # no runs of it
     one = ExperimentResults(get_experiment("passive-long"), "full", runs[:1], {})
     assert "  T = 100             100 (1/1)          200 (1/1)" in milestone_table(one).splitlines()
+
+
+def test_arithmetic_names_the_runs_trained_in_float32():
+    """Three runs in bf16 and two seeds of one arm and ``T`` in float32 on an AVX2 CPU: the
+    text counts both and names the float32 ones; all in one arithmetic is said in a word."""
+    from memrl_core.experiments.results import arithmetic
+
+    def run(seed: int, bf16: bool) -> RunResult:
+        meta = {"config": {"agent": {"lr": 1e-3, **({"bf16": True} if bf16 else {})}},
+                "hardware": {"cpu_capability": "AVX2"}}
+        return dataclasses.replace(_curve(seed, [0, 1]), meta=meta)
+
+    spec = get_experiment("passive-long")
+    mixed = ExperimentResults(spec, "full", [run(s, s < 3) for s in range(5)], {})
+    assert arithmetic(mixed) == (
+        "bfloat16 autocast in the updates of 3 runs, float32 in 2 (GPT (1 layer, 1 head, "
+        "QK-norm 3) at T = 100, seeds 3, 4), trained on a CPU with AVX2 kernels, which "
+        "emulates bfloat16")
+    assert arithmetic(ExperimentResults(spec, "full", [run(0, True)], {})) == \
+        "bfloat16 autocast in the updates of every run"
+    assert arithmetic(ExperimentResults(spec, "full", [run(0, False)], {})) == \
+        "float32 throughout"
 
 
 @pytest.mark.parametrize("budget", ["quick", "full"])

@@ -207,6 +207,21 @@ def test_a_config_saved_before_a_field_existed_still_matches(tmp_path):
     assert not same_config({**saved, "T": 7}, small())
 
 
+def test_the_same_run_in_float32_is_the_same_run_but_not_the_same_config():
+    """A run saved with ``bf16`` autocast on is the same run as its config in float32 (the
+    key left out, or set false) but not the same config; any other change of the agent's
+    settings is another run."""
+    from memrl_core.train import same_config, same_run
+
+    saved = json.loads(json.dumps(dataclasses.asdict(small(agent={"bf16": True, "lr": 1e-3}))))
+    for fp32 in ({"lr": 1e-3}, {"bf16": False, "lr": 1e-3}):
+        assert same_run(saved, small(agent=fp32)) and not same_config(saved, small(agent=fp32))
+    assert same_run(saved, small(agent={"bf16": True, "lr": 1e-3}))
+    assert not same_run(saved, small(agent={"lr": 3e-4}))
+    assert not same_run(saved, small(agent={"bf16": True, "lr": 1e-3}, seed=1))
+    assert not same_run({**saved, "no_such_field": 1}, small(agent={"lr": 1e-3}))
+
+
 def test_a_config_saved_with_the_model_options_at_the_top_level_still_matches():
     """Configs stored before the model's options moved under ``model`` (the committed results
     hold such) read as the same config; a model option changed there is another config, and

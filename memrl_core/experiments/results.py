@@ -27,7 +27,7 @@ import numpy as np
 
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
 from memrl_core.stats import mean_ci95
-from memrl_core.train import TrainConfig, atomic_write, read_json, same_config
+from memrl_core.train import TrainConfig, atomic_write, read_json, same_run
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ROOT = REPO_ROOT / "results"
@@ -229,9 +229,10 @@ def read_runs_meta(experiment: str, budget: str,
 def load_results(experiment: str, budget: str = "full",
                  root: Path | None = None) -> ExperimentResults:
     """Read the runs of the spec's sweep (:meth:`ExperimentSpec.runs` at the budget of
-    ``runs.json``) that ``runs.json`` holds *with the config the spec gives them today*, and
-    their CSVs. A run left by another grid or another config (a sweep being re-run at a new
-    budget, cut short) is not read. Raises ``FileNotFoundError`` if the experiment has no
+    ``runs.json``) that ``runs.json`` holds *with the config the spec gives them today* (in
+    bfloat16 or in float32: :func:`~memrl_core.train.same_run`), and their CSVs. A run left
+    by another grid or another config (a sweep being re-run at a new budget, cut short) is
+    not read. Raises ``FileNotFoundError`` if the experiment has no
     results there yet (run ``python -m memrl_core reproduce``)."""
     spec = get_experiment(experiment)
     spec.budget(budget)  # a bad budget name: ValueError before any file is read
@@ -239,7 +240,7 @@ def load_results(experiment: str, budget: str = "full",
     runs = []
     for run in spec.runs(meta["budget"]):
         m = meta["runs"].get(run.run_id)
-        if m is not None and same_config(m["config"], run.config()):
+        if m is not None and same_run(m["config"], run.config()):
             runs.append(RunResult(run.run_id, run.arm, run.value, run.T, run.seed,
                                   read_run_csv(folder / f"{run.run_id}.csv"), m))
     return ExperimentResults(spec, meta["budget"], runs, meta)
@@ -253,8 +254,30 @@ def schedule(config: TrainConfig) -> str:
     return f"{every}, batch of {agent.batch_size} whole episodes, learning rate {agent.lr:g}"
 
 
+def arithmetic(results: ExperimentResults) -> str:
+    """Which runs computed their updates in bfloat16 autocast and which in float32 (as each
+    run's saved config says), and on what CPUs the float32 ones trained when the spec asks for
+    bfloat16 (``reproduce --fp32`` on a CPU that emulates it)."""
+    fp32 = [r for r in results.runs if not r.meta["config"]["agent"].get("bf16")]
+    if not fp32:
+        return "bfloat16 autocast in the updates of every run"
+    if len(fp32) == len(results.runs):
+        return "float32 throughout"
+    groups: dict[tuple[str, Any], list[int]] = {}
+    for r in fp32:
+        groups.setdefault((r.arm.label, r.value), []).append(r.seed)
+    which = "; ".join(f"{label} at {results.spec.sweep} = {value}, seed"
+                      f"{'s' * (len(seeds) > 1)} {', '.join(map(str, sorted(seeds)))}"
+                      for (label, value), seeds in groups.items())
+    cpus = sorted({r.meta["hardware"].get("cpu_capability", "unrecorded") for r in fp32})
+    return (f"bfloat16 autocast in the updates of {len(results.runs) - len(fp32)} runs, "
+            f"float32 in {len(fp32)} ({which}), trained on a CPU with {' / '.join(cpus)} "
+            "kernels, which emulates bfloat16")
+
+
 def describe(results: ExperimentResults) -> str:
-    """What was run, in words: grid, seeds, budget, update schedule, and the time it took."""
+    """What was run, in words: grid, seeds, budget, update schedule, the time it took and
+    the arithmetic."""
     spec = results.spec
     if not results.runs:
         return f"{spec.task} ({spec.name}, {results.budget} budget): no runs yet"
@@ -276,4 +299,5 @@ def describe(results: ExperimentResults) -> str:
         f"{hw.get('torch_threads')} torch thread per run"
         + (f", {max(c['workers'] for c in calls)} runs at a time" if calls else
            " (no reproduce call that trained these ran to its end)"),
+        f"arithmetic: {arithmetic(results)}",
     ])

@@ -21,6 +21,11 @@ A run that another experiment shares is copied from that experiment's results wh
 it, so that a fresh checkout (no run folders) does not train it again. ``only`` trains a subset
 of the unfinished runs (patterns of run ids); ``dry_run`` lists what would train.
 
+``float32`` (``--fp32``) trains the runs that the specs give bfloat16 autocast in float32
+instead, for a CPU that emulates bfloat16 (an order of magnitude slower there); finished runs
+count in either arithmetic, and each run's ``runs.json`` record keeps the config it was
+trained with, so a sweep's results say which runs are which.
+
 A run of an experiment that continues another (``ExperimentSpec.continues``) starts from the
 other's finished run of the same arm, grid value and seed, which is trained first if need be.
 """
@@ -63,7 +68,7 @@ from memrl_core.train import (
     read_json,
     read_log,
     run_dir_lock,
-    same_config,
+    same_run,
     train,
 )
 
@@ -130,7 +135,9 @@ def refresh(experiment: str, budget: str = "full", results_root: Path | None = N
     runs = [run for run in folder.spec.runs(budget) if folder.has(run)
             and (work / run.run_id / "done").exists()]
     for run in runs:
-        check_run_dir(run.config(), work / run.run_id)
+        saved = read_json(work / run.run_id / "config.json")
+        if not isinstance(saved, dict) or not same_run(saved.get("config", {}), run.config()):
+            raise RunDirError(f"{work / run.run_id} holds a run of a different config")
         folder.add(run, work / run.run_id)
     folder.save()
     return len(runs)
@@ -163,7 +170,7 @@ class _ResultsFolder:
         """Whether ``run`` is there with the same config (so it needs no training)."""
         m = self.meta["runs"].get(run.run_id)
         return (m is not None and (self.folder / f"{run.run_id}.csv").exists()
-                and same_config(m["config"], run.config()))
+                and same_run(m["config"], run.config()))
 
     def add(self, run: RunSpec, run_dir: Path) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -202,7 +209,7 @@ def reproduce(
     experiments: Sequence[str], budget: str = "quick", workers: int = 2,
     results_root: Path | None = None, work_root: Path | None = None,
     log: Callable[[str], None] = print, executor: Executor | None = None,
-    only: Sequence[str] = (), dry_run: bool = False,
+    only: Sequence[str] = (), dry_run: bool = False, float32: bool = False,
 ) -> list[str]:
     """Run every run of ``experiments`` at ``budget`` that is not finished yet; write results.
 
@@ -211,8 +218,9 @@ def reproduce(
     patterns of run ids (``"active-k8-T20-*-s0"``); of the unfinished runs, only those that
     match one of them train (finished runs are exported whatever the patterns). ``dry_run``:
     log the runs that would train, in their order, and return without training or writing
-    anything. Returns the ids of the runs that failed (their error is logged; the others go
-    on)."""
+    anything. ``float32``: train in float32 the runs that the specs give bfloat16 autocast
+    (module docstring). Returns the ids of the runs that failed (their error is logged; the
+    others go on)."""
     if executor is None:
         executor = LocalPool(workers)  # checks workers before any work
     if not experiments:
@@ -220,11 +228,12 @@ def reproduce(
     _check_patterns(experiments, budget, only)
     if dry_run:  # reads only, so it needs no lock: it may look at a sweep that is running
         return _reproduce(experiments, budget, results_root, work_root, log, executor,
-                          only, dry_run=True)
+                          only, float32, dry_run=True)
     with ExitStack() as held:  # one driver per results folder, whatever the executor
         for name in experiments:
             held.enter_context(_driver_lock(results_dir(name, budget, results_root)))
-        return _reproduce(experiments, budget, results_root, work_root, log, executor, only)
+        return _reproduce(experiments, budget, results_root, work_root, log, executor, only,
+                          float32)
 
 
 def _check_patterns(experiments: Sequence[str], budget: str, only: Sequence[str]) -> None:
@@ -253,13 +262,15 @@ def _driver_lock(folder: Path) -> Iterator[None]:
 
 def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | None,
                work_root: Path | None, log: Callable[[str], None],
-               executor: Executor, only: Sequence[str], dry_run: bool = False) -> list[str]:
+               executor: Executor, only: Sequence[str], float32: bool,
+               dry_run: bool = False) -> list[str]:
     work = (Path(work_root) if work_root is not None else WORK_ROOT) / budget
     folders = {name: _ResultsFolder(name, budget, results_root) for name in experiments}
     users: dict[str, list[str]] = {}  # run-id -> experiments that use it
     runs: dict[str, RunSpec] = {}
     for name, folder in folders.items():
         for run in folder.spec.runs(budget):
+            run = run.in_float32() if float32 else run
             if run.run_id in runs and runs[run.run_id].config() != run.config():
                 raise ValueError(f"run {run.run_id} has two different configs")
             runs.setdefault(run.run_id, run)
@@ -304,7 +315,7 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
             runs[rid].config().agent_config().bf16 for rid in todo):
         note = emulated_bf16_note()
         if note:
-            log(note)
+            log(f"{note}; --fp32 trains them in float32")
     if dry_run:
         log(f"dry run: {len(exports)} finished run(s) to export; would train, in order:"
             + "".join(f"\n  {rid}" for rid in todo))

@@ -18,7 +18,9 @@ The grid, the seeds and each run's training budget form a :class:`Budget`; each 
 
 A spec's ``agent`` settings hold for both budgets, but for ``bf16``: ``quick`` runs train in
 float32, so that they take seconds on any CPU (one without AMX or AVX-512-BF16, as most
-laptops, emulates bfloat16 an order of magnitude slower than float32).
+laptops, emulates bfloat16 an order of magnitude slower than float32). On such a CPU
+``reproduce --fp32`` trains the ``full`` runs in float32 too (:meth:`RunSpec.in_float32`): the
+same runs in another arithmetic, which the results keep apart by each run's config.
 
 :meth:`ExperimentSpec.runs` unrolls a spec into its table of runs, one :class:`RunSpec` row
 per (arm, grid value, seed), whose :meth:`RunSpec.config` is a
@@ -46,7 +48,8 @@ its attention on itself and none on the oracle (``experiments.junction``); a sof
 (:data:`GPT_1_CAPPED`, ``passive-long-cap``) saturates instead and leaves some runs with
 uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) trains the
 ``T = 100`` and ``200`` runs of ``passive-long`` on to twice the episodes, for the seeds where
-a run ended below 0.95.
+a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablates the
+arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32.
 """
 
 from __future__ import annotations
@@ -204,6 +207,11 @@ class Budget:
                                  f"(the other >= 0), got {ups} and {upe}")
 
 
+def without_bf16(agent: dict[str, Any]) -> dict[str, Any]:
+    """Agent settings with bfloat16 autocast off (float32 arithmetic)."""
+    return {k: v for k, v in agent.items() if k != "bf16"}
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One row of an experiment's table of runs: ``arm`` with ``seed`` at grid value
@@ -229,6 +237,14 @@ class RunSpec:
     def config(self) -> TrainConfig:
         return TrainConfig(**dict(self.train), model=self.arm.model(), seed=self.seed,
                            device="cpu", threads=1)
+
+    def in_float32(self) -> RunSpec:
+        """This run (and the run it continues) with bfloat16 autocast off: the same run in
+        float32 arithmetic, for a CPU that emulates bfloat16 (``reproduce --fp32``)."""
+        train = dict(self.train)
+        train["agent"] = without_bf16(train["agent"])
+        return dataclasses.replace(self, train=tuple(train.items()),
+                                   source=self.source and self.source.in_float32())
 
     def updates_per_episode(self) -> float:
         """Gradient updates per episode collected: the budget's ``updates_per_episode``, or
@@ -303,7 +319,7 @@ class ExperimentSpec:
         """The run of ``arm`` with ``seed`` at grid value ``value``, trained with the budget
         ``budget`` (``value`` may lie off its grid: a live run at another ``T``)."""
         b = self.budget(budget)
-        agent = {k: v for k, v in self.agent if budget == "full" or k != "bf16"}
+        agent = dict(self.agent) if budget == "full" else without_bf16(dict(self.agent))
         train: dict[str, Any] = {"algo": self.algo, **b.train(value), "agent": agent}
         if self.sweep == "T":
             env, T, point = self.env, int(value), f"-T{value}"
@@ -449,6 +465,13 @@ PASSIVE_LONG_CAP = _tmaze(
     PASSIVE, (GPT_1_CAPPED,), _k8((20, 30, 50)), agent=_K8_AGENT, label="k8")
 """The same sweep with the GPT's logits soft-capped at 3 instead (the ablation of the bound,
 up to ``T = 50``)."""
+PASSIVE_LONG_FP32 = _tmaze(
+    "passive-long-fp32",
+    "The arithmetic in float32: Passive T-Maze at the protocol of passive-long, T = 20",
+    PASSIVE, (GPT_1_QK,), dataclasses.replace(_k8((20,)), seeds=(0, 1, 2)),
+    agent=tuple(without_bf16(dict(_K8_AGENT)).items()), label="k8-fp32")
+"""The ablation of bfloat16 autocast in :data:`PASSIVE_LONG`: its GPT at ``T = 20`` in float32,
+the arithmetic of its runs trained on a CPU that emulates bfloat16 (``reproduce --fp32``)."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -552,6 +575,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_CONTINUED,
     PASSIVE_LONG_CAP,
     PASSIVE_LONG_RATIO,
+    PASSIVE_LONG_FP32,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     _pixel("visual-match",
