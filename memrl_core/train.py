@@ -408,13 +408,18 @@ def same_config(saved: dict[str, Any], config: TrainConfig) -> bool:
         return False
 
 
+def without_bf16(agent: dict[str, Any]) -> dict[str, Any]:
+    """Agent settings with bfloat16 autocast off (float32 arithmetic)."""
+    return {k: v for k, v in agent.items() if k != "bf16"}
+
+
 def same_run(saved: dict[str, Any], config: TrainConfig) -> bool:
     """Whether ``saved`` is ``config`` up to its arithmetic (:func:`same_config` with the
     agent's ``bf16`` aside): the same task, protocol, networks and seed, trained in bfloat16
     autocast or in float32, as two CPUs of different instruction sets train it with
     different rounding. A sweep's results hold a run in either."""
     def float32(c: TrainConfig) -> TrainConfig:
-        return dataclasses.replace(c, agent={k: v for k, v in c.agent.items() if k != "bf16"})
+        return dataclasses.replace(c, agent=without_bf16(c.agent))
 
     try:
         return same_config(dataclasses.asdict(float32(TrainConfig.from_json(saved))),

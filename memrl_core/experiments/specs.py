@@ -65,7 +65,7 @@ import torch
 from memrl_core.agents.common import SequenceAgent
 from memrl_core.budget import BUDGETS
 from memrl_core.models import ModelConfig
-from memrl_core.train import TrainConfig, make_agent, resolve_device
+from memrl_core.train import TrainConfig, make_agent, resolve_device, without_bf16
 
 PASSIVE, ACTIVE = "memrl/PassiveTMaze-v0", "memrl/ActiveTMaze-v0"
 VISUAL_MATCH, KEY_TO_DOOR = "memrl/PassiveVisualMatch-CHW-v0", "memrl/KeyToDoor-CHW-v0"
@@ -205,11 +205,6 @@ class Budget:
                     ups + upe <= 0:
                 raise ValueError(f"{where}updates_per_step or updates_per_episode must be > 0 "
                                  f"(the other >= 0), got {ups} and {upe}")
-
-
-def without_bf16(agent: dict[str, Any]) -> dict[str, Any]:
-    """Agent settings with bfloat16 autocast off (float32 arithmetic)."""
-    return {k: v for k, v in agent.items() if k != "bf16"}
 
 
 @dataclass(frozen=True)
