@@ -428,22 +428,24 @@ def same_run(saved: dict[str, Any], config: TrainConfig) -> bool:
         return False
 
 
-def check_run_dir(config: TrainConfig, run_dir: Path) -> None:
+def check_run_dir(config: TrainConfig, run_dir: Path, either_arithmetic: bool = False) -> None:
     """Raise ``ValueError`` if ``run_dir/config.json`` holds a run of another config (a finished
-    or a half-done one): its log and checkpoint must not be reused or mixed with this one."""
+    or a half-done one): its log and checkpoint must not be reused or mixed with this one.
+    ``either_arithmetic``: the same run in bfloat16 or float32 (:func:`same_run`) passes, for
+    reading a finished run rather than training it on."""
     meta_path = Path(run_dir) / "config.json"
     if meta_path.exists():
         meta = read_json(meta_path)
         if not isinstance(meta, dict) or not isinstance(meta.get("config"), dict):
             raise RunDirError(f"{meta_path} is damaged (no \"config\" object); restore or "
                               "delete it")
-        if same_run(meta["config"], config) and not same_config(meta["config"], config):
+        if not same_run(meta["config"], config):
+            raise RunDirError(f"{run_dir} holds a run of a different config; use a new run_dir "
+                              "(or delete that one to train it again)")
+        if not either_arithmetic and not same_config(meta["config"], config):
             raise RunDirError(f"{run_dir} holds this run in the other arithmetic (bf16 "
                               "autocast on or off); go on in its arithmetic (reproduce "
                               "--fp32 or not, as it was started) or delete it")
-        if not same_config(meta["config"], config):
-            raise RunDirError(f"{run_dir} holds a run of a different config; use a new run_dir "
-                              "(or delete that one to train it again)")
 
 
 def read_checkpoint(config: TrainConfig, run_dir: Path) -> dict[str, Any] | None:

@@ -135,9 +135,7 @@ def refresh(experiment: str, budget: str = "full", results_root: Path | None = N
     runs = [run for run in folder.spec.runs(budget) if folder.has(run)
             and (work / run.run_id / "done").exists()]
     for run in runs:
-        saved = read_json(work / run.run_id / "config.json")
-        if not isinstance(saved, dict) or not same_run(saved.get("config", {}), run.config()):
-            raise RunDirError(f"{work / run.run_id} holds a run of a different config")
+        check_run_dir(run.config(), work / run.run_id, either_arithmetic=True)
         folder.add(run, work / run.run_id)
     folder.save()
     return len(runs)
