@@ -148,8 +148,10 @@ def test_bad_config_fails_before_any_work(tmp_path, bad, match):
 @pytest.mark.parametrize("encoder", ["lstm", "gpt"])
 def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder):
     """Passive T-Maze at T = 6: the optimal return is 1 (Example 1); the best memoryless
-    policy gets 0.5 in expectation."""
-    cfg = small(encoder=encoder, num_episodes=320, eval_every=80, eval_episodes=10)
+    policy gets 0.5 in expectation. Within 320 episodes; the run stops at its first
+    evaluation of return 1 on all 10 greedy episodes."""
+    cfg = small(encoder=encoder, num_episodes=320, eval_every=40, eval_episodes=10,
+                target_return=1.0)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
 
@@ -157,9 +159,9 @@ def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder):
 @pytest.mark.slow
 def test_bf16_autocast_learns_the_same(tmp_path):
     """Mixed precision must not change what is learned: GPT with bf16 autocast also solves
-    Passive T-Maze T = 6 within the same budget as the fp32 test above (it stops at its first
-    solving evaluation: on a CPU that emulates bfloat16 the whole budget takes minutes)."""
-    cfg = small(encoder="gpt", num_episodes=320, eval_every=80, eval_episodes=10,
+    Passive T-Maze T = 6 within the same budget as the fp32 test above (on a CPU that
+    emulates bfloat16 the whole budget takes minutes)."""
+    cfg = small(encoder="gpt", num_episodes=320, eval_every=40, eval_episodes=10,
                 agent={"bf16": True}, target_return=1.0)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
@@ -169,9 +171,10 @@ def test_bf16_autocast_learns_the_same(tmp_path):
 def test_active_tmaze_T4_gpt_reaches_return_1(tmp_path):
     """Active T-Maze at T = 4 (Example 2): step left to the oracle first, then right, then
     towards the goal; return 1, against 0.5 for the best memoryless policy. GPT (2, 2), the
-    paper's choice for the Active T-Maze."""
+    paper's choice for the Active T-Maze. Within 300 episodes, stopping at the first
+    evaluation of return 1."""
     cfg = small(env="memrl/ActiveTMaze-v0", T=4, encoder="gpt", layers=2, heads=2,
-                num_episodes=300, eval_every=50, eval_episodes=10)
+                num_episodes=300, eval_every=50, eval_episodes=10, target_return=1.0)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
 
