@@ -145,24 +145,17 @@ def test_bad_config_fails_before_any_work(tmp_path, bad, match):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("encoder", ["lstm", "gpt"])
-def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder):
+@pytest.mark.parametrize(("encoder", "agent"), [("lstm", {}), ("gpt", {}),
+                                                ("gpt", {"bf16": True})],
+                         ids=["lstm", "gpt", "gpt-bf16"])
+def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder, agent):
     """Passive T-Maze at T = 6: the optimal return is 1 (Example 1); the best memoryless
     policy gets 0.5 in expectation. Within 320 episodes; the run stops at its first
-    evaluation of return 1 on all 10 greedy episodes."""
+    evaluation of return 1 on all 10 greedy episodes. Mixed precision must not change what
+    is learned: GPT with bf16 autocast solves within the same budget (on a CPU that emulates
+    bfloat16 the whole budget takes minutes)."""
     cfg = small(encoder=encoder, num_episodes=320, eval_every=40, eval_episodes=10,
-                target_return=1.0)
-    log = train(cfg, tmp_path, progress=False).log
-    assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
-
-
-@pytest.mark.slow
-def test_bf16_autocast_learns_the_same(tmp_path):
-    """Mixed precision must not change what is learned: GPT with bf16 autocast also solves
-    Passive T-Maze T = 6 within the same budget as the fp32 test above (on a CPU that
-    emulates bfloat16 the whole budget takes minutes)."""
-    cfg = small(encoder="gpt", num_episodes=320, eval_every=40, eval_episodes=10,
-                agent={"bf16": True}, target_return=1.0)
+                agent=agent, target_return=1.0)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
 
