@@ -26,7 +26,7 @@ import types
 import typing
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 Runner = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], Runner]]] = {}
@@ -185,6 +185,7 @@ def _train(p: argparse.ArgumentParser) -> Runner:
 def _reproduce(p: argparse.ArgumentParser) -> Runner:
     from memrl_core.experiments import EXPERIMENTS, reproduce
     from memrl_core.experiments.executors import EXECUTORS, make_executor
+    from memrl_core.experiments.runner import ORDERS
 
     p.add_argument("experiments", nargs="+", metavar="EXPERIMENT",
                    help=f"one or more of {', '.join(EXPERIMENTS)}, or all")
@@ -204,6 +205,11 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
                    help="train only the unfinished runs whose id matches one of these "
                         "shell-style patterns, e.g. 'active-k8-T20-*-s0' (repeatable; finished "
                         "runs are exported whatever the patterns) (default: every run)")
+    p.add_argument("--order", choices=ORDERS, default="grid",
+                   help="the order the runs train in: grid (smaller T first, seed by seed, so "
+                        "that a sweep cut short has every arm at its first values) or cost "
+                        "(the most expensive first, so that no worker ends on a long run "
+                        "alone) (default: grid)")
     p.add_argument("--dry-run", action="store_true",
                    help="print the runs that would train, in their order, and exit: nothing "
                         "trains and nothing is written")
@@ -235,7 +241,8 @@ def _reproduce(p: argparse.ArgumentParser) -> Runner:
             partition=args.partition, time_min=args.time_min, work_root=args.work_root)
         return 1 if reproduce(names, args.budget, work_root=args.work_root,
                               executor=executor, only=args.only,
-                              dry_run=args.dry_run, float32=args.fp32) else 0
+                              dry_run=args.dry_run, float32=args.fp32,
+                              order=args.order) else 0
 
     return run
 
@@ -336,8 +343,15 @@ def _check(p: argparse.ArgumentParser) -> Runner:
     return lambda args: 0 if all(ok for ok, _ in setup_check().values()) else 1
 
 
+class _Parser(argparse.ArgumentParser):
+    """A parser whose errors are one line (``-h`` gives the usage), as the package's own."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m memrl_core",
         description="Memory and credit assignment in RL (Ni et al. 2023), at small scale.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -230,6 +230,40 @@ def experiment_figure(results: ExperimentResults, arms: Sequence[Arm] | None = N
     return fig
 
 
+def ablation_curves(base: ExperimentResults, variant: ExperimentResults, arm: Arm,
+                    T: int) -> Figure:
+    """One arm at one ``T`` in two sweeps that differ in one setting: the greedy success rate
+    and the logged mean ``Q(h_t, a_t)`` against episodes, mean over seeds with its 95% band
+    (``base`` solid, ``variant`` dashed), the Q panel with the most any policy's values can
+    average (:func:`~memrl_core.experiments.results.q_bound`, dotted)."""
+    import matplotlib.pyplot as plt
+
+    from memrl_core.experiments.results import run_bound
+
+    fig, axes = plt.subplots(1, 2, figsize=(FIGURE_WIDTH, 3.2))
+    color = arm_colors([arm])[arm]
+    for results, style in ((base, "-"), (variant, "--")):
+        runs = results.select(arm, T)
+        if not runs:
+            raise ValueError(f"{results.spec.name} has no runs of {arm.label} at T = {T}")
+        for ax, metric in zip(axes, ("eval_success", "q_mean"), strict=True):
+            plot_mean_ci(ax, runs[0].log["episodes"], np.stack([r.log[metric] for r in runs]),
+                         label=f"{results.spec.name} ({len(runs)} seeds)", color=color,
+                         linestyle=style)
+    axes[1].axhline(run_bound(base.select(arm, T)[0]), color="gray", linestyle=":",
+                    label="most any policy averages")
+    axes[0].set_ylabel("greedy success rate")
+    axes[0].set_ylim(-0.05, 1.05)
+    axes[1].set_ylabel("mean Q(h_t, a_t) of the updates")
+    for ax in axes:
+        ax.set_xlabel("episodes")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"{base.spec.task}, {arm.label}, T = {T}: mean and 95% CI", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def decoupling_figure(passive: ExperimentResults, active: ExperimentResults,
                       passive_arm: Arm, active_arm: Arm) -> Figure:
     """The title's decoupling in one plot: the final success rate of a Transformer on Passive

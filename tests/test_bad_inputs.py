@@ -136,6 +136,7 @@ def test_a_bad_train_option_is_one_line_before_any_work(tmp_path, capsys, argv, 
     (["lengths", "passive t-maze", "--T", "1"], "--T"),
     (["reproduce", "passive-tmaze", "--workers", "0"], "workers"),
     (["reproduce", "no-such-experiment"], "no-such-experiment"),
+    (["reproduce", "passive-tmaze", "--order", "longest"], "--order"),
 ])
 def test_other_commands_answer_in_one_line(capsys, argv, name):
     _one_line_error(capsys, argv, name)

@@ -131,6 +131,36 @@ def test_plot_final_vs_T_draws_means_and_reference():
     plt.close(fig)
 
 
+def test_ablation_curves_draw_each_sweep_mean_and_the_bound():
+    from memrl_core.plotting import ablation_curves
+
+    config = dataclasses.asdict(get_experiment("passive-long").run(
+        "full", specs_module.GPT_1_QK, 100, 0).config())
+
+    def sweep(name: str, success: list[list[float]]) -> ExperimentResults:
+        runs = []
+        for seed, s in enumerate(success):
+            run = _curve(seed, s)
+            run.log["q_mean"] = np.array(s) - 0.5
+            run.meta["config"] = config
+            runs.append(run)
+        return ExperimentResults(get_experiment(name), "full", runs, {})
+
+    base = sweep("passive-long", [[0, 1, 1], [0, 0, 1]])
+    variant = sweep("passive-long-continued", [[0, 0.5, 0.5], [0, 0.5, 0.5]])
+    fig = ablation_curves(base, variant, specs_module.GPT_1_QK, 100)
+    success, q = ({ln.get_label(): list(ln.get_ydata()) for ln in ax.get_lines()}
+                  for ax in fig.axes)
+    assert success == {"passive-long (2 seeds)": [0, 0.5, 1],
+                       "passive-long-continued (2 seeds)": [0, 0.5, 0.5]}
+    assert q["passive-long (2 seeds)"] == [-0.5, 0.0, 0.5]
+    bound = (1 - 0.99**100) / (100 * (1 - 0.99))  # the spec's discount, the agent's default
+    assert q["most any policy averages"] == pytest.approx([bound, bound])
+    with pytest.raises(ValueError, match="passive-long has no runs of LSTM at T = 100"):
+        ablation_curves(base, variant, specs_module.LSTM, 100)
+    plt.close(fig)
+
+
 def test_decoupling_figure_draws_each_maze_at_its_own_T():
     gpt_1, gpt_2 = specs_module.GPT_1, specs_module.GPT_2
     passive = _fake_results({(gpt_1, 25): [1.0, 1.0], (gpt_1, 100): [1.0, 0.5]})
@@ -571,6 +601,31 @@ def test_overestimate_finds_the_first_mean_q_above_the_bound():
     assert overestimate(_flat(run)) is None
 
 
+def test_peak_is_the_best_stretch_as_long_as_the_final_window():
+    """21 evaluations, 100 episodes apart: the last 5% of the steps holds the last two, so
+    the stretches are pairs; the best pair is (1.0, 1.0) at episodes 500 and 600, not the
+    single 1.0 at 1000 beside a 0.2."""
+    from memrl_core.experiments.results import peak
+    from memrl_core.experiments.verdicts import collapse_text
+
+    success = [0, 0.5, 0.6, 0.9, 0.9, 1.0, 1.0, 0.6, 0.4, 0.2, 1.0,
+               0.2, 0.2, 0.1, 0, 0, 0, 0, 0, 0.1, 0.3]
+    run = _curve(0, success)
+    run.meta["config"] = dataclasses.asdict(get_experiment("passive-long").run(
+        "full", specs_module.GPT_1_QK, 100, 0).config())
+    q = np.linspace(-1.0, 1.0, len(success))
+    run.log["q_mean"] = q
+    p = peak(run)
+    assert (p["success"], p["episode"]) == (1.0, 600)
+    assert p["final"] == pytest.approx(0.2)
+    assert p["q"] == pytest.approx((q[5] + q[6]) / 2) and p["q_final"] == pytest.approx(0.95)
+    assert p["bound"] == pytest.approx(0.634, 1e-3)
+    text = " ".join(collapse_text([run, _flat(run)], drop=0.5).split())
+    assert "2 of 2 runs end at least 0.5 below" in text
+    steady = dataclasses.replace(run, log={**run.log, "eval_success": np.full(21, 0.7)})
+    assert "0 of 1 runs" in collapse_text([steady])
+
+
 def _flat(run: RunResult) -> RunResult:
     """``run`` with its logged mean Q at -0.2 throughout."""
     log = {**run.log, "q_mean": np.full_like(run.log["q_mean"], -0.2)}
@@ -588,6 +643,33 @@ def test_milestone_table_spans_the_seeds_that_got_there():
     assert "LSTM" not in lines  # no runs of it
     one = ExperimentResults(get_experiment("passive-long"), "full", runs[:1], {})
     assert "  T = 100             100 (1/1)          200 (1/1)" in milestone_table(one).splitlines()
+
+
+def test_the_cost_order_trains_the_deepest_model_at_the_longest_maze_first():
+    """``active-long``: GPT (2, 2) at T = 100 is its most expensive run (two attention layers
+    over the longest sequences), the one-layer LSTM at T = 20 its cheapest; the grid order
+    starts at the smallest T instead."""
+    from memrl_core.experiments.runner import training_order
+
+    runs = get_experiment("active-long").runs("full")
+    by_cost = training_order(runs, "cost")
+    assert {(r.arm, r.T) for r in by_cost[:5]} == {(specs_module.GPT_2_QK, 100)}
+    assert {(r.arm, r.T) for r in by_cost[-5:]} == {(specs_module.LSTM, 20)}
+    assert training_order(runs)[0].T == 20
+    with pytest.raises(ValueError, match=r"order must be one of \('grid', 'cost'\)"):
+        training_order(runs, "longest")
+
+
+def test_seeds_text_names_the_seeds_of_each_grid_value_where_they_differ():
+    from memrl_core.experiments.results import seeds_text
+
+    lstm, gpt = specs_module.LSTM, specs_module.GPT_1_QK
+    even = _fake_results({(lstm, 20): [1, 1, 1], (gpt, 100): [1, 1, 1]}, "passive-long")
+    assert seeds_text(even) == "seeds [0, 1, 2]"
+    # seeds 0-2 at T = 20 and 200 (one arm each), 0-1 at T = 100: grouped in grid order
+    uneven = _fake_results({(lstm, 20): [1, 1, 1], (gpt, 100): [1, 1], (gpt, 200): [1, 1, 1]},
+                           "passive-long")
+    assert seeds_text(uneven) == "seeds [0, 1, 2] at T = 20, 200; [0, 1] at T = 100"
 
 
 def test_arithmetic_names_the_runs_trained_in_float32():

@@ -157,20 +157,44 @@ def q_bound(T: int, gamma: float) -> float:
     return 1.0 if gamma == 1.0 else (1.0 - gamma**T) / (T * (1.0 - gamma))
 
 
+def run_bound(run: RunResult) -> float:
+    """The :func:`q_bound` of a T-Maze run: at its ``T`` and the discount of its config."""
+    return q_bound(run.T, TrainConfig.from_json(run.meta["config"]).agent_config().gamma)
+
+
 def overestimate(run: RunResult) -> dict[str, Any] | None:
     """Where the mean ``Q(h_t, a_t)`` that a T-Maze run logs (over the replayed steps of its
     update batches) first rose above :func:`q_bound`: no policy's values average that high,
     so the estimates had diverged. ``None`` if it never did; else ``episode`` (the first
     evaluation above it), ``q_max`` (the highest logged), ``bound`` and ``return_final``
     (the final greedy return)."""
-    gamma = TrainConfig.from_json(run.meta["config"]).agent_config().gamma
-    bound = q_bound(run.T, gamma)
+    bound = run_bound(run)
     q = np.asarray(run.log["q_mean"], dtype=float)
     above = np.nan_to_num(q, nan=-np.inf) > bound
     if not above.any():
         return None
     return {"episode": int(run.log["episodes"][np.argmax(above)]), "q_max": float(np.nanmax(q)),
             "bound": bound, "return_final": float(run.log["eval_return"][-1])}
+
+
+def peak(run: RunResult, fraction: float = FINAL_FRACTION) -> dict[str, Any]:
+    """The best stretch of a T-Maze run beside its end. The final performance averages the
+    evaluations of the last ``fraction`` of the interactions (:func:`final_performance`);
+    ``success`` is the best mean success over any as many consecutive evaluations, and
+    ``episode`` the last episode of that stretch. ``q`` and ``q_final`` are the mean logged
+    ``Q(h_t, a_t)`` over that stretch and over the final one, ``bound`` their
+    :func:`q_bound`, ``final`` the final success."""
+    steps = np.asarray(run.log["env_steps"], dtype=float)
+    if steps.size == 0:
+        raise ValueError("the log has no evaluation rows")
+    n = int(np.sum(steps >= (1.0 - fraction) * steps.max()))
+    window = np.ones(n) / n
+    means = np.convolve(np.asarray(run.log["eval_success"], dtype=float), window, "valid")
+    best = int(np.argmax(means))
+    q = np.convolve(np.asarray(run.log["q_mean"], dtype=float), window, "valid")
+    return {"success": float(means[best]), "episode": int(run.log["episodes"][best + n - 1]),
+            "q": float(q[best]), "q_final": float(q[-1]), "bound": run_bound(run),
+            "final": final_performance(run.log, "eval_success", fraction)}
 
 
 def score(results: ExperimentResults, threshold: float = 0.9) -> dict[str, float]:
@@ -275,6 +299,21 @@ def arithmetic(results: ExperimentResults) -> str:
             "kernels, which emulates bfloat16")
 
 
+def seeds_text(results: ExperimentResults) -> str:
+    """The seeds that have runs, e.g. ``seeds [0, 1, 2]``; where the grid values differ in
+    them, each set with the values that have it, e.g. ``seeds [0, 1, 2] at T = 20, 30;
+    [0, 1] at T = 100``."""
+    at: dict[tuple[int, ...], list[Any]] = {}
+    for value in results.grid:
+        seeds = tuple(sorted({r.seed for r in results.runs if r.value == value}))
+        at.setdefault(seeds, []).append(value)
+    if len(at) == 1:
+        return f"seeds {list(next(iter(at)))}"
+    sweep = results.spec.sweep
+    return "seeds " + "; ".join(f"{list(seeds)} at {sweep} = {', '.join(map(str, values))}"
+                                for seeds, values in at.items())
+
+
 def describe(results: ExperimentResults) -> str:
     """What was run, in words: grid, seeds, budget, update schedule, the time it took and
     the arithmetic."""
@@ -290,14 +329,15 @@ def describe(results: ExperimentResults) -> str:
     return "\n".join([
         f"{spec.task} ({spec.name}, {results.budget} budget): DDQN, "
         f"arms {', '.join(a.label for a in spec.arms)}",
-        f"{spec.sweep} in {results.grid}, seeds {sorted({r.seed for r in results.runs})}, "
+        f"{spec.sweep} in {results.grid}, {seeds_text(results)}, "
         f"{b.num_episodes} episodes per run, {schedule(config)}, greedy evaluation of "
         f"{b.eval_episodes} episodes every {b.eval_every} episodes",
         f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
         f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min; CPU time {sum(cpus) / 60:.1f} min",
         f"on {hw.get('cpu_count')} shared CPU cores ({hw.get('machine')}), "
         f"{hw.get('torch_threads')} torch thread per run"
-        + (f", {max(c['workers'] for c in calls)} runs at a time" if calls else
+        + (f", {at_once} run{'s' * (at_once > 1)} at a time"
+           if (at_once := max((c["workers"] for c in calls), default=0)) else
            " (no reproduce call that trained these ran to its end)"),
         f"arithmetic: {arithmetic(results)}",
     ])

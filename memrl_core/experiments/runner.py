@@ -141,9 +141,19 @@ def refresh(experiment: str, budget: str = "full", results_root: Path | None = N
     return len(runs)
 
 
-def training_order(runs: Sequence[RunSpec]) -> list[RunSpec]:
-    """The order :func:`reproduce` trains ``runs`` in: smaller ``T`` first, then seed by seed,
-    the most expensive (:meth:`~.specs.RunSpec.cost`) first within one seed."""
+ORDERS = ("grid", "cost")
+"""The orders :func:`training_order` knows."""
+
+
+def training_order(runs: Sequence[RunSpec], order: str = "grid") -> list[RunSpec]:
+    """The order :func:`reproduce` trains ``runs`` in. ``"grid"``: smaller ``T`` first, then
+    seed by seed, the most expensive (:meth:`~.specs.RunSpec.cost`) first within one seed, so
+    that a sweep cut short has every arm at its first grid values and seeds. ``"cost"``: the
+    most expensive first, so that a pool of workers does not end on one long run while the
+    others idle (the longest-first rule of scheduling)."""
+    _check_order(order)
+    if order == "cost":
+        return sorted(runs, key=lambda r: (-r.cost(), r.T, r.seed))
     return sorted(runs, key=lambda r: (r.T, r.seed, -r.cost()))
 
 
@@ -208,6 +218,7 @@ def reproduce(
     results_root: Path | None = None, work_root: Path | None = None,
     log: Callable[[str], None] = print, executor: Executor | None = None,
     only: Sequence[str] = (), dry_run: bool = False, float32: bool = False,
+    order: str = "grid",
 ) -> list[str]:
     """Run every run of ``experiments`` at ``budget`` that is not finished yet; write results.
 
@@ -217,21 +228,28 @@ def reproduce(
     match one of them train (finished runs are exported whatever the patterns). ``dry_run``:
     log the runs that would train, in their order, and return without training or writing
     anything. ``float32``: train in float32 the runs that the specs give bfloat16 autocast
-    (module docstring). Returns the ids of the runs that failed (their error is logged; the
+    (module docstring). ``order``: the order the runs train in (:func:`training_order`).
+    Returns the ids of the runs that failed (their error is logged; the
     others go on)."""
     if executor is None:
         executor = LocalPool(workers)  # checks workers before any work
     if not experiments:
         raise ValueError("name at least one experiment")
     _check_patterns(experiments, budget, only)
+    _check_order(order)
     if dry_run:  # reads only, so it needs no lock: it may look at a sweep that is running
         return _reproduce(experiments, budget, results_root, work_root, log, executor,
-                          only, float32, dry_run=True)
+                          only, float32, order, dry_run=True)
     with ExitStack() as held:  # one driver per results folder, whatever the executor
         for name in experiments:
             held.enter_context(_driver_lock(results_dir(name, budget, results_root)))
         return _reproduce(experiments, budget, results_root, work_root, log, executor, only,
-                          float32)
+                          float32, order)
+
+
+def _check_order(order: str) -> None:
+    if order not in ORDERS:
+        raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
 
 
 def _check_patterns(experiments: Sequence[str], budget: str, only: Sequence[str]) -> None:
@@ -260,7 +278,7 @@ def _driver_lock(folder: Path) -> Iterator[None]:
 
 def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | None,
                work_root: Path | None, log: Callable[[str], None],
-               executor: Executor, only: Sequence[str], float32: bool,
+               executor: Executor, only: Sequence[str], float32: bool, order: str,
                dry_run: bool = False) -> list[str]:
     work = (Path(work_root) if work_root is not None else WORK_ROOT) / budget
     folders = {name: _ResultsFolder(name, budget, results_root) for name in experiments}
@@ -304,7 +322,7 @@ def _reproduce(experiments: Sequence[str], budget: str, results_root: Path | Non
         for name in sorted({name for _, name, _ in exports}):  # kept, even if killed later
             folders[name].save()
     unfinished = len(todo)
-    todo = [run.run_id for run in training_order([runs[rid] for rid in todo])
+    todo = [run.run_id for run in training_order([runs[rid] for rid in todo], order)
             if not only or any(fnmatch.fnmatchcase(run.run_id, p) for p in only)]
     log(f"reproduce {', '.join(experiments)} ({budget}): {len(runs)} runs, "
         f"{len(runs) - unfinished} finished, {len(todo)} to train on {executor.describe()}"

@@ -49,7 +49,9 @@ its attention on itself and none on the oracle (``experiments.junction``); a sof
 uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) trains the
 ``T = 100`` and ``200`` runs of ``passive-long`` on to twice the episodes, for the seeds where
 a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablates the
-arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32.
+arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32. :data:`ACTIVE_LONG` and
+:data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
+:data:`ACTIVE_LONG_LR` (``active-long-lr``) ablates its learning rate at ``T = 50``.
 """
 
 from __future__ import annotations
@@ -481,6 +483,15 @@ ACTIVE_LONG_SCALING = _tmaze(
     ACTIVE, (GPT_1_QK, GPT_2_QK, GPT_4_QK), _k8((20, 30)), agent=_K8_AGENT, label="k8")
 """The layer-scaling arms at two ``T`` of :data:`ACTIVE_LONG` (its GPT (2, 2) runs are
 shared)."""
+ACTIVE_LONG_LR = _tmaze(
+    "active-long-lr",
+    "The paper's learning rate at the protocol of active-long: Active T-Maze at T = 50, "
+    "learning rate 3e-4",
+    ACTIVE, (LSTM, GPT_2_QK), dataclasses.replace(_k8((50,)), seeds=(0, 1, 2)),
+    agent=(("batch_size", 32), ("bf16", True), ("lr", 3e-4)), label="k8-lr3e-4")
+"""The ablation of the learning rate of :data:`ACTIVE_LONG` at ``T = 50``, where its GPT's
+value estimates drift up late in training and its greedy policy stops walking the corridor:
+the same arms, episodes and updates at the paper's learning rate 3e-4."""
 
 
 # -- the pixel tasks (settings explained in :mod:`.pixel`) --------------------------------------
@@ -573,6 +584,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_FP32,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
+    ACTIVE_LONG_LR,
     _pixel("visual-match",
            "Memory with pixels: Passive Visual Match (paper's Sec. 5.1, pixel-task figure)",
            VISUAL_MATCH, _VM_QUICK,

@@ -41,6 +41,7 @@ from memrl_core.experiments.results import (
     load_results,
     milestones,
     overestimate,
+    peak,
 )
 from memrl_core.experiments.specs import (
     GPT_1,
@@ -407,6 +408,21 @@ def overestimate_text(runs: Sequence[RunResult], width: int = 76) -> str:
     text = ("No policy's values average more than (1 - gamma^T) / (T (1 - gamma)) over the "
             "T steps of an episode; a run whose logged mean Q(h_t, a_t) rises above it "
             f"overestimates its values. {len(hits)} of {len(runs)} runs did.")
+    return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
+
+
+def collapse_text(runs: Sequence[RunResult], drop: float = 0.25, width: int = 76) -> str:
+    """The T-Maze runs of ``runs`` whose final success lies at least ``drop`` below the best
+    stretch of their training (:func:`~.results.peak`): a line each, with that stretch's
+    success and last episode, the final success, and the mean logged Q over both beside the
+    bound; then how many of the runs did."""
+    hits = [(r, p) for r in runs if (p := peak(r))["success"] - p["final"] >= drop]
+    lines = [f"{'run':36s} {'best':>5s} {'at':>5s} {'final':>5s} {'Q best':>6s} "
+             f"{'Q end':>6s} {'bound':>5s}"]
+    lines += [f"{r.run_id:36s} {p['success']:5.2f} {p['episode']:5d} {p['final']:5.2f} "
+              f"{p['q']:6.2f} {p['q_final']:6.2f} {p['bound']:5.2f}" for r, p in hits]
+    text = (f"{len(hits)} of {len(runs)} runs end at least {drop:g} below the best success "
+            "they held over as many evaluations as the final performance averages.")
     return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
 
 
