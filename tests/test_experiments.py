@@ -626,6 +626,29 @@ def test_peak_is_the_best_stretch_as_long_as_the_final_window():
     assert "0 of 1 runs" in collapse_text([steady])
 
 
+def test_mean_q_text_finds_where_the_seed_mean_crosses_the_bound():
+    from memrl_core.experiments.results import q_bound
+    from memrl_core.experiments.verdicts import mean_q_text
+
+    config = dataclasses.asdict(get_experiment("passive-long").run(
+        "full", specs_module.GPT_1_QK, 100, 0).config())
+    bound = q_bound(100, 0.99)
+    runs = [_curve(seed, [0, 0, 0, 0]) for seed in (0, 1)]
+    for run, q in zip(runs, ([np.nan, 0, bound + 0.1, bound + 0.3],
+                             [np.nan, 0, bound - 0.3, bound + 0.1]), strict=True):
+        run.log["q_mean"], run.meta["config"] = np.array(q), config
+    # seed means: nan, 0, bound - 0.1 (below: seed 0 alone is above), bound + 0.2
+    crossing = ExperimentResults(get_experiment("passive-long"), "full", runs, {})
+    flat = ExperimentResults(get_experiment("passive-long-continued"), "full",
+                             [_flat(runs[0])], {})
+    lines = mean_q_text([crossing, flat], specs_module.GPT_1_QK, 100).splitlines()
+    assert lines[1].endswith(f"against the bound {bound:.2f}:")
+    assert lines[2] == f"    passive-long (2 seeds): above it from episode 300, at most " \
+                       f"{bound + 0.2:.2f}"
+    assert lines[3] == "    passive-long-continued (1 seed): never above it, at most -0.20"
+    assert mean_q_text([flat], specs_module.LSTM, 100) == "no runs of LSTM at T = 100"
+
+
 def _flat(run: RunResult) -> RunResult:
     """``run`` with its logged mean Q at -0.2 throughout."""
     log = {**run.log, "q_mean": np.full_like(run.log["q_mean"], -0.2)}

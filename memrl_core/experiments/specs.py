@@ -487,7 +487,7 @@ ACTIVE_LONG_LR = _tmaze(
     "active-long-lr",
     "The paper's learning rate at the protocol of active-long: Active T-Maze at T = 50, "
     "learning rate 3e-4",
-    ACTIVE, (LSTM, GPT_2_QK), dataclasses.replace(_k8((50,)), seeds=(0, 1, 2)),
+    ACTIVE, (LSTM, GPT_2_QK), _k8((50,)),
     agent=(("batch_size", 32), ("bf16", True), ("lr", 3e-4)), label="k8-lr3e-4")
 """The ablation of the learning rate of :data:`ACTIVE_LONG` at ``T = 50``, where its GPT's
 value estimates drift up late in training and its greedy policy stops walking the corridor:

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 
+import numpy as np
+
 from memrl_core.experiments.occlusion import summary_table
 from memrl_core.experiments.results import (
     ExperimentResults,
@@ -42,6 +44,7 @@ from memrl_core.experiments.results import (
     milestones,
     overestimate,
     peak,
+    run_bound,
 )
 from memrl_core.experiments.specs import (
     GPT_1,
@@ -424,6 +427,27 @@ def collapse_text(runs: Sequence[RunResult], drop: float = 0.25, width: int = 76
     text = (f"{len(hits)} of {len(runs)} runs end at least {drop:g} below the best success "
             "they held over as many evaluations as the final performance averages.")
     return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
+
+
+def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> str:
+    """For each sweep, the episode at which the mean over the seeds of ``arm`` at ``T`` of the
+    logged ``Q(h_t, a_t)`` first rose above :func:`~.results.q_bound` (or that it did not),
+    and the highest that mean reached."""
+    lines = []
+    for res in sweeps:
+        runs = res.select(arm, T)
+        if not runs:
+            continue
+        bound = run_bound(runs[0])
+        q = np.mean(np.stack([r.log["q_mean"] for r in runs]), axis=0)  # nan before updates
+        above = np.nan_to_num(q, nan=-np.inf) > bound
+        when = (f"above it from episode {int(runs[0].log['episodes'][np.argmax(above)])}"
+                if above.any() else "never above it")
+        lines.append(f"    {res.spec.name} ({len(runs)} seed{'s' * (len(runs) > 1)}): "
+                     f"{when}, at most {np.nanmax(q):.2f}")
+        header = [f"{arm.label} at T = {T}",
+                  f"  mean logged Q over the seeds against the bound {bound:.2f}:"]
+    return "\n".join([*header, *lines]) if lines else f"no runs of {arm.label} at T = {T}"
 
 
 def occlusion_estimates(results: ExperimentResults,
