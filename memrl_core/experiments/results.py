@@ -96,13 +96,18 @@ def final_performance(log: dict[str, np.ndarray], metric: str,
                       fraction: float = FINAL_FRACTION) -> float:
     """Mean of ``log[metric]`` over the evaluations in the last ``fraction`` of the
     interactions: rows with ``env_steps >= (1 - fraction) * max(env_steps)`` (paper, App. D)."""
+    return float(np.mean(np.asarray(log[metric], dtype=float)[final_rows(log, fraction)]))
+
+
+def final_rows(log: dict[str, np.ndarray], fraction: float = FINAL_FRACTION) -> np.ndarray:
+    """Which evaluation rows :func:`final_performance` averages: those with ``env_steps >=
+    (1 - fraction) * max(env_steps)``."""
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
     steps = np.asarray(log["env_steps"], dtype=float)
     if steps.size == 0:
         raise ValueError("the log has no evaluation rows")
-    last = steps >= (1.0 - fraction) * steps.max()
-    return float(np.mean(np.asarray(log[metric], dtype=float)[last]))
+    return steps >= (1.0 - fraction) * steps.max()
 
 
 def final_table(results: ExperimentResults, metric: str = "eval_success") -> list[dict[str, Any]]:
@@ -184,10 +189,7 @@ def peak(run: RunResult, fraction: float = FINAL_FRACTION) -> dict[str, Any]:
     ``episode`` the last episode of that stretch. ``q`` and ``q_final`` are the mean logged
     ``Q(h_t, a_t)`` over that stretch and over the final one, ``bound`` their
     :func:`q_bound`, ``final`` the final success."""
-    steps = np.asarray(run.log["env_steps"], dtype=float)
-    if steps.size == 0:
-        raise ValueError("the log has no evaluation rows")
-    n = int(np.sum(steps >= (1.0 - fraction) * steps.max()))
+    n = int(np.sum(final_rows(run.log, fraction)))  # the final stretch: the last n rows
     window = np.ones(n) / n
     means = np.convolve(np.asarray(run.log["eval_success"], dtype=float), window, "valid")
     best = int(np.argmax(means))

@@ -433,21 +433,20 @@ def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> str:
     """For each sweep, the episode at which the mean over the seeds of ``arm`` at ``T`` of the
     logged ``Q(h_t, a_t)`` first rose above :func:`~.results.q_bound` (or that it did not),
     and the highest that mean reached."""
-    lines = []
-    for res in sweeps:
-        runs = res.select(arm, T)
-        if not runs:
-            continue
-        bound = run_bound(runs[0])
+    swept = [(res, runs) for res in sweeps if (runs := res.select(arm, T))]
+    if not swept:
+        return f"no runs of {arm.label} at T = {T}"
+    bound = run_bound(swept[0][1][0])
+    lines = [f"{arm.label} at T = {T}",
+             f"  mean logged Q over the seeds against the bound {bound:.2f}:"]
+    for res, runs in swept:
         q = np.mean(np.stack([r.log["q_mean"] for r in runs]), axis=0)  # nan before updates
         above = np.nan_to_num(q, nan=-np.inf) > bound
         when = (f"above it from episode {int(runs[0].log['episodes'][np.argmax(above)])}"
                 if above.any() else "never above it")
         lines.append(f"    {res.spec.name} ({len(runs)} seed{'s' * (len(runs) > 1)}): "
                      f"{when}, at most {np.nanmax(q):.2f}")
-        header = [f"{arm.label} at T = {T}",
-                  f"  mean logged Q over the seeds against the bound {bound:.2f}:"]
-    return "\n".join([*header, *lines]) if lines else f"no runs of {arm.label} at T = {T}"
+    return "\n".join(lines)
 
 
 def occlusion_estimates(results: ExperimentResults,
