@@ -230,19 +230,22 @@ def experiment_figure(results: ExperimentResults, arms: Sequence[Arm] | None = N
     return fig
 
 
-def ablation_curves(base: ExperimentResults, variant: ExperimentResults, arm: Arm,
-                    T: int) -> Figure:
-    """One arm at one ``T`` in two sweeps that differ in one setting: the greedy success rate
-    and the logged mean ``Q(h_t, a_t)`` against episodes, mean over seeds with its 95% band
-    (``base`` solid, ``variant`` dashed), the Q panel with the most any policy's values can
-    average (:func:`~memrl_core.experiments.results.q_bound`, dotted)."""
+def ablation_curves(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> Figure:
+    """One arm at one ``T`` in two or three sweeps that differ from the first in one setting
+    each: the greedy success rate and the logged mean ``Q(h_t, a_t)`` against episodes, mean
+    over seeds with its 95% band (the first sweep solid, then dashed, then dash-dotted), the Q
+    panel with the most any policy's values can average
+    (:func:`~memrl_core.experiments.results.q_bound`, dotted)."""
     import matplotlib.pyplot as plt
 
     from memrl_core.experiments.results import run_bound
 
+    styles = ("-", "--", "-.")
+    if not 2 <= len(sweeps) <= len(styles):
+        raise ValueError(f"sweeps must hold 2 to {len(styles)} results, got {len(sweeps)}")
     fig, axes = plt.subplots(1, 2, figsize=(FIGURE_WIDTH, 3.2))
     color = arm_colors([arm])[arm]
-    for results, style in ((base, "-"), (variant, "--")):
+    for results, style in zip(sweeps, styles[:len(sweeps)], strict=True):
         runs = results.select(arm, T)
         if not runs:
             raise ValueError(f"{results.spec.name} has no runs of {arm.label} at T = {T}")
@@ -250,7 +253,7 @@ def ablation_curves(base: ExperimentResults, variant: ExperimentResults, arm: Ar
             plot_mean_ci(ax, runs[0].log["episodes"], np.stack([r.log[metric] for r in runs]),
                          label=f"{results.spec.name} ({len(runs)} seeds)", color=color,
                          linestyle=style)
-    axes[1].axhline(run_bound(base.select(arm, T)[0]), color="gray", linestyle=":",
+    axes[1].axhline(run_bound(sweeps[0].select(arm, T)[0]), color="gray", linestyle=":",
                     label="most any policy averages")
     axes[0].set_ylabel("greedy success rate")
     axes[0].set_ylim(-0.05, 1.05)
@@ -259,7 +262,8 @@ def ablation_curves(base: ExperimentResults, variant: ExperimentResults, arm: Ar
         ax.set_xlabel("episodes")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
-    fig.suptitle(f"{base.spec.task}, {arm.label}, T = {T}: mean and 95% CI", fontsize=9)
+    fig.suptitle(f"{sweeps[0].spec.task}, {arm.label}, T = {T}: mean and 95% CI",
+                 fontsize=9)
     fig.tight_layout()
     return fig
 

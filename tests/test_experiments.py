@@ -148,7 +148,7 @@ def test_ablation_curves_draw_each_sweep_mean_and_the_bound():
 
     base = sweep("passive-long", [[0, 1, 1], [0, 0, 1]])
     variant = sweep("passive-long-continued", [[0, 0.5, 0.5], [0, 0.5, 0.5]])
-    fig = ablation_curves(base, variant, specs_module.GPT_1_QK, 100)
+    fig = ablation_curves([base, variant], specs_module.GPT_1_QK, 100)
     success, q = ({ln.get_label(): list(ln.get_ydata()) for ln in ax.get_lines()}
                   for ax in fig.axes)
     assert success == {"passive-long (2 seeds)": [0, 0.5, 1],
@@ -156,8 +156,12 @@ def test_ablation_curves_draw_each_sweep_mean_and_the_bound():
     assert q["passive-long (2 seeds)"] == [-0.5, 0.0, 0.5]
     bound = (1 - 0.99**100) / (100 * (1 - 0.99))  # the spec's discount, the agent's default
     assert q["most any policy averages"] == pytest.approx([bound, bound])
+    styles = {ln.get_label(): ln.get_linestyle() for ln in fig.axes[0].get_lines()}
+    assert styles == {"passive-long (2 seeds)": "-", "passive-long-continued (2 seeds)": "--"}
     with pytest.raises(ValueError, match="passive-long has no runs of LSTM at T = 100"):
-        ablation_curves(base, variant, specs_module.LSTM, 100)
+        ablation_curves([base, variant], specs_module.LSTM, 100)
+    with pytest.raises(ValueError, match="sweeps must hold 2 to 3 results, got 1"):
+        ablation_curves([base], specs_module.GPT_1_QK, 100)
     plt.close(fig)
 
 
@@ -649,6 +653,35 @@ def test_mean_q_text_finds_where_the_seed_mean_crosses_the_bound():
     assert mean_q_text([flat], specs_module.LSTM, 100) == "no runs of LSTM at T = 100"
 
 
+def test_ablation_report_sets_outcome_collapse_and_drift_of_a_deviation_side_by_side():
+    """Three seeds hold success 1.0 from the fourth of 21 evaluations in the base sweep; in
+    the variant they lose it after the 13th, while its Q climbs as k / 20 at evaluation k and
+    first passes the bound 0.634 of T = 100 at k = 13 (0.65), episode 1300."""
+    from memrl_core.experiments.verdicts import ablation_report
+
+    config = dataclasses.asdict(get_experiment("passive-long").run(
+        "full", specs_module.GPT_1_QK, 100, 0).config())
+
+    def sweep(name: str, success: list[float], q: np.ndarray) -> ExperimentResults:
+        runs = [_curve(seed, success) for seed in (0, 1, 2)]
+        for run in runs:
+            run.log["eval_return"] = 2 * run.log["eval_success"] - 1
+            run.log["q_mean"], run.meta["config"] = q, config
+        return ExperimentResults(get_experiment(name), "full", runs, {})
+
+    base = sweep("passive-long", [0] * 3 + [1] * 18, np.full(21, 0.5))
+    variant = sweep("passive-long-continued", [0] * 3 + [1] * 10 + [0] * 8,
+                    np.arange(21) / 20)
+    text = ablation_report(base, variant, specs_module.GPT_1_QK, 100)
+    flat = " ".join(text.split())
+    assert "T = 100: 1.00 ± 0.00 | 0.00 ± 0.00 (differ)" in flat  # success
+    assert "T = 100: 1.00 ± 0.00 | -1.00 ± 0.00 (differ)" in flat  # return
+    assert "3 of 3 runs end at least 0.25 below" in flat
+    assert "passive-long (3 seeds): never above it, at most 0.50" in flat
+    assert "passive-long-continued (3 seeds): above it from episode 1300, at most 1.00" in flat
+    assert "mean logged Q" not in ablation_report(base, variant, specs_module.LSTM, 100)
+
+
 def _flat(run: RunResult) -> RunResult:
     """``run`` with its logged mean Q at -0.2 throughout."""
     log = {**run.log, "q_mean": np.full_like(run.log["q_mean"], -0.2)}
@@ -731,3 +764,21 @@ def test_every_continued_run_is_its_source_with_more_episodes(budget):
             assert mine.num_episodes > theirs.num_episodes
             assert dataclasses.replace(mine, num_episodes=theirs.num_episodes) == theirs
             assert 0.1 * mine.num_episodes <= theirs.num_episodes  # epsilon_fraction 0.1
+
+
+
+@pytest.mark.parametrize(("name", "setting", "value"),
+                         [("active-long-lr", "lr", 3e-4), ("active-long-tau", "tau", 1e-3)])
+def test_each_ablation_of_active_long_changes_one_agent_setting(name, setting, value):
+    """Every run of the ablation is the run of ``active-long`` with its arm, T and seed (same
+    episodes, updates, evaluations) with one agent setting changed to ``value``."""
+    base = {(r.arm, r.T, r.seed): r.config() for r in get_experiment("active-long").runs("full")}
+    runs = get_experiment(name).runs("full")
+    assert runs and {r.T for r in runs} == {50}
+    for run in runs:
+        config, theirs = run.config(), base[(run.arm, run.T, run.seed)]
+        assert getattr(config.agent_config(), setting) == value
+        assert getattr(theirs.agent_config(), setting) != value
+        keys = {*config.agent, *theirs.agent}
+        assert {k for k in keys if config.agent.get(k) != theirs.agent.get(k)} == {setting}
+        assert dataclasses.replace(config, agent=theirs.agent) == theirs

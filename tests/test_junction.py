@@ -1,5 +1,7 @@
 """The junction probe: the optimal histories it plays, and the attention maps it reads."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,6 +13,8 @@ from memrl_core.experiments import get_experiment
 from memrl_core.experiments.junction import (
     credit_rows,
     credit_text,
+    first_step_rows,
+    first_step_text,
     junction_readout,
     optimal_history,
     relearn,
@@ -193,8 +197,8 @@ def test_credit_rows_and_text_count_what_the_runs_lack():
         "  T = 30      1   0.40         0      100     0"]
     words = " ".join(words.split())
     assert "Of the 4 runs that end below a final success of 0.9, 3 do not step left" in words
-    assert "Of those, 1 remember the goal at the junction when led there along the optimal " \
-        "path, and 1 more relearn it within 100 supervised updates." in words
+    assert "Of those, 1 remembers the goal at the junction when led there along the optimal " \
+        "path, and 1 more relearns it within 100 supervised updates." in words
     assert "Their networks can carry" not in words  # one never relearns it
     assert words.endswith("Of the 2 runs at or above 0.9, 2 step left first.")
 
@@ -223,3 +227,32 @@ def test_walk_text_counts_the_runs_whose_memory_turns_them_early():
     assert any(ln.startswith("x-T100-lstm-1l-s1") and ln.endswith("94, -") for ln in lines)
     assert any("550" in ln for ln in lines if ln.startswith("x-T100-gpt"))
     assert "still leave the walk before it for a goal: 1 of 3." in " ".join(lines)
+
+
+def test_first_step_values_are_set_beside_gamma_to_the_T_minus_1():
+    """At T = 20 and gamma = 0.99 no first-step value can exceed 0.99^19 = 0.826 (every reward
+    is at most 0 but the last, at most 1). Of three readouts 1.5 lies above it (1.8 times), 0.5
+    and 0.8 do not; a passive run and a readout without the first step are left out."""
+    config = dataclasses.asdict(get_experiment("active-long").run("full", GPT_2_QK, 20, 0)
+                                .config())
+
+    def run(arm, seed, q1, env=ACTIVE):
+        junction = {g: {"first_q": [q1 - 1, q1, q1 - 2, q1 - 0.5]} for g in ("up", "down")}
+        meta = {"config": {**config, "env": env}, "final_success": 0.5, "junction": junction}
+        return RunResult(f"{arm.key}-20-{seed}", arm, 20, 20, seed, {}, meta)
+
+    old = run(LSTM, 2, 9.0)
+    del old.meta["junction"]["up"]["first_q"]
+    runs = [run(GPT_2_QK, 0, 1.5), run(GPT_2_QK, 1, 0.5), run(LSTM, 0, 0.8),
+            run(LSTM, 1, 9.0, env=PASSIVE), old]
+    rows = first_step_rows(ExperimentResults(get_experiment("active-long"), "full", runs, {}))
+    assert [(r["run_id"], r["q1"]) for r in rows] == [
+        ("gpt-2l2h-qk3-20-0", 1.5), ("gpt-2l2h-qk3-20-1", 0.5), ("lstm-1l-20-0", 0.8)]
+    assert rows[0]["bound"] == pytest.approx(0.826, abs=5e-4)
+    table, words = first_step_text(rows).split("\n\n")
+    assert table.splitlines()[1:] == [GPT_2_QK.label,
+                                      "  T = 20       2   0.83       0.50 to 1.50      1",
+                                      LSTM.label,
+                                      "  T = 20       1   0.83       0.80 to 0.80      0"]
+    assert " ".join(words.split()) == ("1 of 3 runs value the first step above the most any "
+                                       "policy earns from it, at most 1.8 times that bound.")

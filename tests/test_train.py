@@ -144,18 +144,24 @@ def test_bad_config_fails_before_any_work(tmp_path, bad, match):
     assert not (tmp_path / "run").exists()
 
 
+NARROW = {"hidden_size": 64}, {"hidden": [64, 64]}  # GPT width and Q head below the paper's
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(("encoder", "agent"), [("lstm", {}), ("gpt", {}),
-                                                ("gpt", {"bf16": True})],
-                         ids=["lstm", "gpt", "gpt-bf16"])
-def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder, agent):
+@pytest.mark.parametrize(("encoder", "model", "agent"),
+                         [("lstm", {}, {}), ("gpt", {}, {}),
+                          ("gpt", NARROW[0], NARROW[1]),
+                          ("gpt", NARROW[0], {**NARROW[1], "bf16": True})],
+                         ids=["lstm", "gpt", "gpt-narrow", "gpt-narrow-bf16"])
+def test_passive_tmaze_T6_reaches_return_1(tmp_path, encoder, model, agent):
     """Passive T-Maze at T = 6: the optimal return is 1 (Example 1); the best memoryless
     policy gets 0.5 in expectation. Within 320 episodes; the run stops at its first
     evaluation of return 1 on all 10 greedy episodes. Mixed precision must not change what
-    is learned: GPT with bf16 autocast solves within the same budget (on a CPU that emulates
-    bfloat16 the whole budget takes minutes)."""
+    is learned: GPT with bf16 autocast solves within the same budget as in float32. That
+    pair trains a narrower GPT (width 64, Q head (64, 64)): on a CPU that emulates bfloat16,
+    the paper's sizes take minutes."""
     cfg = small(encoder=encoder, num_episodes=320, eval_every=40, eval_episodes=10,
-                agent=agent, target_return=1.0)
+                agent=agent, target_return=1.0, **model)
     log = train(cfg, tmp_path, progress=False).log
     assert log[-1]["eval_return"] == pytest.approx(1.0) and log[-1]["eval_success"] == 1.0
 

@@ -21,7 +21,9 @@ itself, with the logits behind them before any bound (the oracle's, and the larg
 row: a soft cap ``c tanh(s / c)`` passes no gradient where they all lie far below ``-c``).
 :func:`readout_run` loads a finished run folder and probes its final agent;
 :func:`relearn` asks whether the network itself can still learn the goal at the junction;
-:func:`junction_rows` collects the readouts that ``reproduce`` stored in ``runs.json``.
+:func:`junction_rows` collects the readouts that ``reproduce`` stored in ``runs.json``;
+:func:`first_step_rows` sets the first step's Q-values beside the most any policy earns from
+there.
 """
 
 from __future__ import annotations
@@ -218,22 +220,30 @@ def junction_rows(results: ExperimentResults) -> list[dict[str, Any]]:
     return rows
 
 
+def _active_readouts(results: tuple[ExperimentResults | None, ...],
+                     key: str) -> list[tuple[RunResult, dict[str, Any]]]:
+    """The Active T-Maze runs of ``results`` (``None`` skipped; a run that two sweeps share
+    counts once) whose stored readout has ``key``, with that readout, by arm, ``T`` and seed."""
+    runs = {r.run_id: r for res in results if res is not None for r in res.runs}
+    return [(r, j) for r in sorted(runs.values(), key=lambda r: (r.arm.key, r.T, r.seed))
+            if r.meta["config"]["env"] == ACTIVE and (j := r.meta.get("junction"))
+            and key in j["up"]]
+
+
 def credit_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
     """One row per Active T-Maze run of ``results`` (``None`` skipped; a run that two sweeps
     share counts once) whose ``runs.json`` holds the first-step readout: ``run_id, arm, T,
     seed, success`` (final), ``remembers`` and ``relearn`` (at ``J``, as in
     :func:`junction_rows`) and ``steps_left``: whether the greedy first action is ``LEFT``,
     towards the oracle (the first observation shows no goal, so it is the same for both)."""
-    runs = {r.run_id: r for res in results if res is not None for r in res.runs}
-    rows = []
-    for r in sorted(runs.values(), key=lambda r: (r.arm.key, r.T, r.seed)):
-        j = r.meta.get("junction")
-        if r.meta["config"]["env"] != ACTIVE or not j or "first_action" not in j["up"]:
-            continue
-        rows.append(_row(r, j) | {
-            "relearn": j.get("relearn"),
-            "steps_left": all(j[g]["first_action"] == LEFT for g in GOALS)})
-    return rows
+    return [_row(r, j) | {"relearn": j.get("relearn"),
+                          "steps_left": all(j[g]["first_action"] == LEFT for g in GOALS)}
+            for r, j in _active_readouts(results, "first_action")]
+
+
+def _count(n: int, one: str, many: str) -> str:
+    """``n`` and the verb that agrees with it: ``1 remembers``, ``3 remember``."""
+    return f"{n} {one if n == 1 else many}"
 
 
 def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
@@ -257,13 +267,13 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
     high = [r for r in rows if r["success"] >= solved]
     right = [r for r in low if not r["steps_left"]]
     text = [f"Of the {len(low)} runs that end below a final success of {solved:g}, "
-            f"{len(right)} do not step left first."]
+            f"{_count(len(right), 'does', 'do')} not step left first."]
     if right:
         keep = [r for r in right if r["remembers"]]
         able = [r for r in right if not r["remembers"] and r["relearn"] is not None]
-        text.append(f"Of those, {len(keep)} remember the goal at the junction when led there "
-                    "along the optimal path" + (
-                        f", and {len(able)} more relearn it within "
+        text.append(f"Of those, {_count(len(keep), 'remembers', 'remember')} the goal at the "
+                    "junction when led there along the optimal path" + (
+                        f", and {_count(len(able), 'more relearns', 'more relearn')} it within "
                         f"{max(r['relearn'] for r in able)} supervised updates"
                         if able else "") + ".")
         if len(keep) + len(able) == len(right):
@@ -271,8 +281,40 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
                         "is the first step, whose reward comes only at the end.")
     if high:
         text.append(f"Of the {len(high)} runs at or above {solved:g}, "
-                    f"{sum(r['steps_left'] for r in high)} step left first.")
+                    f"{_count(sum(r['steps_left'] for r in high), 'steps', 'step')} left first.")
     return "\n".join(lines) + "\n\n" + wrap(" ".join(text), indent="")
+
+
+def first_step_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
+    """One row per Active T-Maze run of ``results`` (as :func:`credit_rows`) with ``q1``, the
+    largest Q-value of its final agent at the first step (over the four actions), and
+    ``bound``, ``gamma^(T - 1)``: the most any policy earns from the first step, since every
+    reward is at most 0 but the last, at most 1 and ``T - 1`` steps later."""
+    return [{"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
+             "q1": max(j["up"]["first_q"]),
+             "bound": TrainConfig.from_json(r.meta["config"]).agent_config().gamma ** (r.T - 1)}
+            for r, j in _active_readouts(results, "first_q")]
+
+
+def first_step_text(rows: list[dict[str, Any]]) -> str:
+    """:func:`first_step_rows` as a table, a line per (arm, T): the runs, the bound, the
+    smallest and the largest of their ``q1``, and how many lie above the bound; then how many
+    runs do, and by how much at most."""
+    lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'largest Q(h_1, a)':>18s} {'above':>6s}"]
+    for arm in sorted({r["arm"] for r in rows}, key=lambda a: a.key):
+        lines.append(arm.label)
+        for T in sorted({r["T"] for r in rows if r["arm"] == arm}):
+            group = [r for r in rows if (r["arm"], r["T"]) == (arm, T)]
+            q1 = [r["q1"] for r in group]
+            spread = f"{min(q1):.2f} to {max(q1):.2f}"
+            lines.append(f"  T = {T:<5d} {len(group):4d} {group[0]['bound']:6.2f} "
+                         f"{spread:>18s} {sum(r['q1'] > r['bound'] for r in group):6d}")
+    above = [r for r in rows if r["q1"] > r["bound"]]
+    text = (f"{len(above)} of {len(rows)} runs value the first step above the most any "
+            "policy earns from it")
+    if above:
+        text += f", at most {max(r['q1'] / r['bound'] for r in above):.1f} times that bound"
+    return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
 
 
 def walk_text(results: ExperimentResults) -> str:

@@ -51,7 +51,8 @@ uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) t
 a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablates the
 arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
-:data:`ACTIVE_LONG_LR` (``active-long-lr``) ablates its learning rate at ``T = 50``.
+:data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
+ablate its learning rate and its target update rate at ``T = 50``.
 """
 
 from __future__ import annotations
@@ -492,6 +493,15 @@ ACTIVE_LONG_LR = _tmaze(
 """The ablation of the learning rate of :data:`ACTIVE_LONG` at ``T = 50``, where its GPT's
 value estimates drift up late in training and its greedy policy stops walking the corridor:
 the same arms, episodes and updates at the paper's learning rate 3e-4."""
+ACTIVE_LONG_TAU = _tmaze(
+    "active-long-tau",
+    "A slower target network at the protocol of active-long: Active T-Maze at T = 50, "
+    "target update rate 0.001",
+    ACTIVE, (GPT_2_QK,), dataclasses.replace(_k8((50,)), seeds=(0, 1, 2)),
+    agent=_K8_AGENT + (("tau", 1e-3),), label="k8-tau1e-3")
+"""The ablation of the target update rate of :data:`ACTIVE_LONG` at ``T = 50``: its GPT, 3
+seeds, with the Polyak rate ``tau`` at 0.001 instead of the paper's 0.005, so that the
+bootstrapped targets follow the online network five times more slowly."""
 
 
 # -- the pixel tasks (settings explained in :mod:`.pixel`) --------------------------------------
@@ -585,6 +595,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
+    ACTIVE_LONG_TAU,
     _pixel("visual-match",
            "Memory with pixels: Passive Visual Match (paper's Sec. 5.1, pixel-task figure)",
            VISUAL_MATCH, _VM_QUICK,

@@ -449,6 +449,19 @@ def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> str:
     return "\n".join(lines)
 
 
+def ablation_report(base: ExperimentResults, variant: ExperimentResults, arm: Arm,
+                    T: int) -> str:
+    """The evidence on one deviation of a T-Maze protocol: the final success and return of
+    both sweeps side by side (:func:`ablation_text`), the runs of ``variant`` that end well
+    below their best (:func:`collapse_text`) and, where ``variant`` trained ``arm`` at ``T``,
+    where its mean logged Q crosses the bound in each sweep (:func:`mean_q_text`)."""
+    parts = [ablation_text(base, variant, metric) for metric in ("eval_success", "eval_return")]
+    parts.append(collapse_text(sorted(variant.runs, key=lambda r: r.run_id)))
+    if variant.select(arm, T):
+        parts.append(mean_q_text([base, variant], arm, T))
+    return "\n\n".join(parts)
+
+
 def occlusion_estimates(results: ExperimentResults,
                         metric: str) -> dict[Arm, dict[str, Estimate]]:
     """Per arm and task: ``metric`` ``"final"`` (the final return) or ``"auc"`` (the mean
