@@ -246,6 +246,14 @@ def _count(n: int, one: str, many: str) -> str:
     return f"{n} {one if n == 1 else many}"
 
 
+def _by_arm_and_T(rows: list[dict[str, Any]]) -> list[tuple[Any, list[tuple[int, list]]]]:
+    """The rows of a probe table by arm (in the order of their keys) and, within each arm, by
+    ``T``: ``[(arm, [(T, rows), ...]), ...]``."""
+    return [(arm, [(T, [r for r in rows if (r["arm"], r["T"]) == (arm, T)])
+                   for T in sorted({r["T"] for r in rows if r["arm"] == arm})])
+            for arm in sorted({r["arm"] for r in rows}, key=lambda a: a.key)]
+
+
 def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
     """:func:`credit_rows` as a table, a line per (arm, T): the runs, their mean final success,
     how many remember the goal at ``J``, the most supervised updates that those that do not
@@ -253,10 +261,9 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
     first; then what the runs below ``solved`` lack, counted."""
     lines = [f"{'':10s} {'runs':>4s} {'final':>6s} {'remember':>9s} {'relearn':>8s} "
              f"{'left':>5s}"]
-    for arm in sorted({r["arm"] for r in rows}, key=lambda a: a.key):
+    for arm, by_T in _by_arm_and_T(rows):
         lines.append(arm.label)
-        for T in sorted({r["T"] for r in rows if r["arm"] == arm}):
-            group = [r for r in rows if (r["arm"], r["T"]) == (arm, T)]
+        for T, group in by_T:
             again = [r["relearn"] for r in group if not r["remembers"]]
             most = "" if not again else "-" if None in again else str(max(again))
             lines.append(f"  T = {T:<4d} {len(group):4d} "
@@ -301,10 +308,9 @@ def first_step_text(rows: list[dict[str, Any]]) -> str:
     smallest and the largest of their ``q1``, and how many lie above the bound; then how many
     runs do, and by how much at most."""
     lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'largest Q(h_1, a)':>18s} {'above':>6s}"]
-    for arm in sorted({r["arm"] for r in rows}, key=lambda a: a.key):
+    for arm, by_T in _by_arm_and_T(rows):
         lines.append(arm.label)
-        for T in sorted({r["T"] for r in rows if r["arm"] == arm}):
-            group = [r for r in rows if (r["arm"], r["T"]) == (arm, T)]
+        for T, group in by_T:
             q1 = [r["q1"] for r in group]
             spread = f"{min(q1):.2f} to {max(q1):.2f}"
             lines.append(f"  T = {T:<5d} {len(group):4d} {group[0]['bound']:6.2f} "
