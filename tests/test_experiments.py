@@ -588,6 +588,35 @@ def test_q_bound_is_the_best_mean_return_to_go_of_any_action_sequence(env_cls, T
     assert best == pytest.approx(q_bound(T, gamma), abs=1e-12)
 
 
+def test_travel_episodes_is_the_mean_lag_of_the_first_steps_value():
+    """A tabular chain of T steps whose online values fit their targets at once (the last
+    step's reward 1, ``Q(t) = gamma Q'(t + 1)`` before it) and whose target follows them by
+    Polyak averaging: the first step's value reaches half its final ``gamma^(T - 1)`` one
+    update after the median of a sum of T - 1 geometric lags, computed by hand from the
+    binomial tail ``P(sum <= n) = P(Binomial(n, tau) >= T - 1)``; their mean,
+    ``travel_episodes`` times the updates per episode, lies within 2% of it."""
+    import math
+
+    from memrl_core.experiments.results import travel_episodes
+
+    for T, tau, gamma in ((20, 0.01, 0.99), (50, 0.02, 0.9)):
+        target, n = np.zeros(T), 0
+        while True:
+            n += 1
+            online = np.append(gamma * target[1:], 1.0)
+            if online[0] >= gamma ** (T - 1) / 2:
+                break
+            target = (1 - tau) * target + tau * online
+        k, median = T - 1, T - 1
+        while sum(math.comb(median, i) * tau**i * (1 - tau)**(median - i)
+                  for i in range(k)) > 0.5:
+            median += 1
+        assert n == median + 1
+        assert travel_episodes(T, tau, 8) * 8 == pytest.approx(median, rel=0.02)
+    with pytest.raises(ValueError, match="tau in \\(0, 1\\]"):
+        travel_episodes(20, 0.0, 8)
+
+
 def test_overestimate_finds_the_first_mean_q_above_the_bound():
     from memrl_core.experiments.results import overestimate, q_bound
     from memrl_core.experiments.verdicts import overestimate_text
@@ -628,6 +657,16 @@ def test_peak_is_the_best_stretch_as_long_as_the_final_window():
     assert "2 of 2 runs end at least 0.5 below" in text
     steady = dataclasses.replace(run, log={**run.log, "eval_success": np.full(21, 0.7)})
     assert "0 of 1 runs" in collapse_text([steady])
+    # a row per run, the id padded to 36 characters; an id too long for that stands above
+    # its cells, and no line is wider than the book's 76 characters
+    short = collapse_text([run], drop=0.5).splitlines()
+    cells = " 1.00   600  0.20  -0.45   0.95  0.63"  # the mean Q of episodes 500 and 600
+    assert short[1] == f"{'gpt-100-0':36s} {cells}"
+    long = collapse_text([run, dataclasses.replace(run, run_id="a" * 42)], drop=0.5)
+    lines = long.splitlines()
+    assert max(map(len, lines)) <= 76
+    assert lines[:6] == ["run", "   best    at final Q best  Q end bound",
+                         "gpt-100-0", f"  {cells}", "a" * 42, f"  {cells}"]
 
 
 def test_mean_q_text_finds_where_the_seed_mean_crosses_the_bound():
@@ -767,14 +806,15 @@ def test_every_continued_run_is_its_source_with_more_episodes(budget):
 
 
 
-@pytest.mark.parametrize(("name", "setting", "value"),
-                         [("active-long-lr", "lr", 3e-4), ("active-long-tau", "tau", 1e-3)])
-def test_each_ablation_of_active_long_changes_one_agent_setting(name, setting, value):
+@pytest.mark.parametrize(("name", "setting", "value", "T"),
+                         [("active-long-lr", "lr", 3e-4, 50), ("active-long-tau", "tau", 1e-3, 50),
+                          ("active-long-fast-target", "tau", 1e-2, 100)])
+def test_each_ablation_of_active_long_changes_one_agent_setting(name, setting, value, T):
     """Every run of the ablation is the run of ``active-long`` with its arm, T and seed (same
     episodes, updates, evaluations) with one agent setting changed to ``value``."""
     base = {(r.arm, r.T, r.seed): r.config() for r in get_experiment("active-long").runs("full")}
     runs = get_experiment(name).runs("full")
-    assert runs and {r.T for r in runs} == {50}
+    assert runs and {r.T for r in runs} == {T}
     for run in runs:
         config, theirs = run.config(), base[(run.arm, run.T, run.seed)]
         assert getattr(config.agent_config(), setting) == value

@@ -232,27 +232,35 @@ def test_walk_text_counts_the_runs_whose_memory_turns_them_early():
 def test_first_step_values_are_set_beside_gamma_to_the_T_minus_1():
     """At T = 20 and gamma = 0.99 no first-step value can exceed 0.99^19 = 0.826 (every reward
     is at most 0 but the last, at most 1). Of three readouts 1.5 lies above it (1.8 times), 0.5
-    and 0.8 do not; a passive run and a readout without the first step are left out."""
+    and 0.8 do not; a passive run and a readout without the first step are left out. At the
+    protocol's tau = 0.005 and 8 updates per episode the last reward needs (20 - 1) / (0.005 *
+    8) = 475 episodes to reach the first step: the run of 400 episodes trained fewer."""
     config = dataclasses.asdict(get_experiment("active-long").run("full", GPT_2_QK, 20, 0)
                                 .config())
 
-    def run(arm, seed, q1, env=ACTIVE):
+    def run(arm, seed, q1, env=ACTIVE, episodes=2000):
         junction = {g: {"first_q": [q1 - 1, q1, q1 - 2, q1 - 0.5]} for g in ("up", "down")}
-        meta = {"config": {**config, "env": env}, "final_success": 0.5, "junction": junction}
+        meta = {"config": {**config, "env": env, "num_episodes": episodes},
+                "final_success": 0.5, "junction": junction}
         return RunResult(f"{arm.key}-20-{seed}", arm, 20, 20, seed, {}, meta)
 
     old = run(LSTM, 2, 9.0)
     del old.meta["junction"]["up"]["first_q"]
-    runs = [run(GPT_2_QK, 0, 1.5), run(GPT_2_QK, 1, 0.5), run(LSTM, 0, 0.8),
+    runs = [run(GPT_2_QK, 0, 1.5), run(GPT_2_QK, 1, 0.5, episodes=400), run(LSTM, 0, 0.8),
             run(LSTM, 1, 9.0, env=PASSIVE), old]
     rows = first_step_rows(ExperimentResults(get_experiment("active-long"), "full", runs, {}))
     assert [(r["run_id"], r["q1"]) for r in rows] == [
         ("gpt-2l2h-qk3-20-0", 1.5), ("gpt-2l2h-qk3-20-1", 0.5), ("lstm-1l-20-0", 0.8)]
     assert rows[0]["bound"] == pytest.approx(0.826, abs=5e-4)
     table, words = first_step_text(rows).split("\n\n")
-    assert table.splitlines()[1:] == [GPT_2_QK.label,
-                                      "  T = 20       2   0.83       0.50 to 1.50      1",
-                                      LSTM.label,
-                                      "  T = 20       1   0.83       0.80 to 0.80      0"]
-    assert " ".join(words.split()) == ("1 of 3 runs value the first step above the most any "
-                                       "policy earns from it, at most 1.8 times that bound.")
+    assert rows[1]["travel"] == pytest.approx(475)
+    assert table.splitlines()[1:] == [
+        GPT_2_QK.label,
+        "  T = 20       2   0.83       0.50 to 1.50      1 400-2000     475",
+        LSTM.label,
+        "  T = 20       1   0.83       0.80 to 0.80      0     2000     475"]
+    assert " ".join(words.split()) == (
+        "1 of 3 runs value the first step above the most any policy earns from it, at most "
+        "1.8 times that bound. 1 trained fewer episodes than the last reward takes to reach "
+        "the first step, one step back per lag of the target network: their largest "
+        "Q(h_1, a) lies between 0.50 and 0.50, against 0.80 to 1.50 in the 2 others.")

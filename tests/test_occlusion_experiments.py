@@ -120,8 +120,8 @@ def test_occlusion_spec_follows_the_paper():
             assert c.horizon == r.T == (200 if "Pendulum" in r.env else 1000)
             assert r.value == r.env and r.run_id.startswith(r.env.split("/")[1][:-3].lower())
             assert (c.env_steps, c.num_episodes, c.updates_per_step, c.learning_starts) == (
-                20000 if budget == "full" and "Pendulum" in r.env else c.env_steps, 0, 0.5,
-                c.num_envs)
+                20000 if budget == "full" and "Pendulum" in r.env else c.env_steps, 0,
+                0.5 if budget == "full" else 0.125, c.num_envs)  # quick: the wiring only
     cheetah = next(r for r in OCCLUSION.runs("full") if "HalfCheetah" in r.env).config()
     assert (cheetah.env_steps, cheetah.num_envs, cheetah.eval_every) == (6000, 1, 1)
     # the training order: the 200-step Pendulum tasks before the 1000-step cheetah, seed by

@@ -39,7 +39,7 @@ import torch
 from memrl_core.agents.common import SequenceAgent, autocast
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
-from memrl_core.experiments.results import ExperimentResults, RunResult
+from memrl_core.experiments.results import ExperimentResults, RunResult, travel_episodes
 from memrl_core.experiments.specs import ACTIVE
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
@@ -296,31 +296,61 @@ def first_step_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
     """One row per Active T-Maze run of ``results`` (as :func:`credit_rows`) with ``q1``, the
     largest Q-value of its final agent at the first step (over the four actions), and
     ``bound``, ``gamma^(T - 1)``: the most any policy earns from the first step, since every
-    reward is at most 0 but the last, at most 1 and ``T - 1`` steps later."""
-    return [{"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
-             "q1": max(j["up"]["first_q"]),
-             "bound": TrainConfig.from_json(r.meta["config"]).agent_config().gamma ** (r.T - 1)}
-            for r, j in _active_readouts(results, "first_q")]
+    reward is at most 0 but the last, at most 1 and ``T - 1`` steps later; ``episodes``, those
+    it trained, and ``travel``, those the last reward takes to reach the first step's value
+    at its protocol (:func:`~.results.travel_episodes`)."""
+    rows = []
+    for r, j in _active_readouts(results, "first_q"):
+        c = TrainConfig.from_json(r.meta["config"])
+        agent = c.agent_config()
+        rows.append({"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
+                     "q1": max(j["up"]["first_q"]), "bound": agent.gamma ** (r.T - 1),
+                     "episodes": c.num_episodes,
+                     "travel": travel_episodes(r.T, agent.tau, c.updates_per_episode
+                                               or c.updates_per_step * r.T)})
+    return rows
 
 
 def first_step_text(rows: list[dict[str, Any]]) -> str:
     """:func:`first_step_rows` as a table, a line per (arm, T): the runs, the bound, the
-    smallest and the largest of their ``q1``, and how many lie above the bound; then how many
-    runs do, and by how much at most."""
-    lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'largest Q(h_1, a)':>18s} {'above':>6s}"]
+    smallest and the largest of their ``q1``, how many lie above the bound, and the episodes
+    the runs trained beside those the last reward takes to reach the first step; then how
+    many runs lie above the bound, and by how much at most, and how many trained fewer
+    episodes than that travel takes."""
+    lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'largest Q(h_1, a)':>18s} {'above':>6s} "
+             f"{'trained':>8s} {'travel':>7s}"]
     for arm, by_T in _by_arm_and_T(rows):
         lines.append(arm.label)
         for T, group in by_T:
             q1 = [r["q1"] for r in group]
             spread = f"{min(q1):.2f} to {max(q1):.2f}"
             lines.append(f"  T = {T:<5d} {len(group):4d} {group[0]['bound']:6.2f} "
-                         f"{spread:>18s} {sum(r['q1'] > r['bound'] for r in group):6d}")
+                         f"{spread:>18s} {sum(r['q1'] > r['bound'] for r in group):6d} "
+                         f"{_span([r['episodes'] for r in group]):>8s} "
+                         f"{_span([round(r['travel']) for r in group]):>7s}")
     above = [r for r in rows if r["q1"] > r["bound"]]
+    short = [r for r in rows if r["episodes"] < r["travel"]]
     text = (f"{len(above)} of {len(rows)} runs value the first step above the most any "
             "policy earns from it")
     if above:
         text += f", at most {max(r['q1'] / r['bound'] for r in above):.1f} times that bound"
+    text += (f". {len(short)} trained fewer episodes than the last reward takes to reach the "
+             "first step, one step back per lag of the target network")
+    if short:
+        long = [r for r in rows if r["episodes"] >= r["travel"]]
+        text += (": their largest Q(h_1, a) lies between {:.2f} and {:.2f}".format(
+            *_q1_range(short)) + (", against {:.2f} to {:.2f} in the {} others".format(
+                *_q1_range(long), len(long)) if long else ""))
     return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
+
+
+def _q1_range(rows: list[dict[str, Any]]) -> tuple[float, float]:
+    return min(r["q1"] for r in rows), max(r["q1"] for r in rows)
+
+
+def _span(values: list[int]) -> str:
+    """``12`` if every value is 12, else ``10-12``."""
+    return f"{min(values)}" if min(values) == max(values) else f"{min(values)}-{max(values)}"
 
 
 def walk_text(results: ExperimentResults) -> str:

@@ -25,7 +25,9 @@ the Transformer less sample-efficient than the LSTM on most of them. Here:
   (``OCCLUSION_UPDATES_PER_STEP`` in :mod:`.specs`: the T-Mazes' 0.25 doubled; in a pilot on
   Pendulum-P the LSTM began the swing-up only after about 9000 updates), batches of 32
   sequences (paper: 64), learning rate 1e-3 (paper: 3e-4; more learning per update within the
-  budget), bfloat16 autocast in the updates.
+  budget), bfloat16 autocast in the updates;
+* the ``quick`` budget checks the wiring, not the learning: one Pendulum-P run per encoder,
+  400 steps and a quarter of that ratio (50 updates).
 
 The spec (:data:`~memrl_core.experiments.specs.OCCLUSION`) sweeps the task itself; a run's
 ``T`` is the task's episode length. :func:`~memrl_core.experiments.runner.reproduce` trains

@@ -162,6 +162,22 @@ def q_bound(T: int, gamma: float) -> float:
     return 1.0 if gamma == 1.0 else (1.0 - gamma**T) / (T * (1.0 - gamma))
 
 
+def travel_episodes(T: int, tau: float, updates_per_episode: float) -> float:
+    """The episodes that the reward at the last of ``T`` steps takes to reach the value of
+    the first step through the bootstrapped targets, when the trained network fits its
+    targets at once. The target of step ``t``, ``r_t + gamma Q'(h_{t+1}, .)``, reads the
+    target network, which follows the trained one by Polyak averaging at rate ``tau``: a
+    change of the trained values reaches it after ``1 / tau`` updates on average (the mean
+    of a geometric lag). The first step's value lies ``T - 1`` such lags behind the last
+    reward: ``(T - 1) / tau`` updates, ``(T - 1) / (tau U)`` episodes at ``U`` updates per
+    episode. A time scale, not a bound: a network that generalises across steps can carry
+    the reward back faster, and one that fits slowly, slower."""
+    if T < 1 or not 0.0 < tau <= 1.0 or not updates_per_episode > 0:
+        raise ValueError(f"T must be >= 1, tau in (0, 1] and updates_per_episode > 0, got "
+                         f"T={T}, tau={tau}, updates_per_episode={updates_per_episode}")
+    return (T - 1) / (tau * updates_per_episode)
+
+
 def run_bound(run: RunResult) -> float:
     """The :func:`q_bound` of a T-Maze run: at its ``T`` and the discount of its config."""
     return q_bound(run.T, TrainConfig.from_json(run.meta["config"]).agent_config().gamma)

@@ -52,7 +52,10 @@ a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablate
 arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
-ablate its learning rate and its target update rate at ``T = 50``.
+ablate its learning rate and its target update rate at ``T = 50``;
+:data:`ACTIVE_LONG_TAU_CONTINUED` (``active-long-tau-continued``) trains the latter on to twice
+the episodes, and :data:`ACTIVE_LONG_FAST_TARGET` (``active-long-fast-target``) doubles the
+rate at ``T = 100``.
 """
 
 from __future__ import annotations
@@ -502,6 +505,26 @@ ACTIVE_LONG_TAU = _tmaze(
 """The ablation of the target update rate of :data:`ACTIVE_LONG` at ``T = 50``: its GPT, 3
 seeds, with the Polyak rate ``tau`` at 0.001 instead of the paper's 0.005, so that the
 bootstrapped targets follow the online network five times more slowly."""
+ACTIVE_LONG_FAST_TARGET = _tmaze(
+    "active-long-fast-target",
+    "A faster target network at the protocol of active-long: Active T-Maze at T = 100, "
+    "target update rate 0.01",
+    ACTIVE, (LSTM, GPT_2_QK), dataclasses.replace(_k8((100,)), seeds=(0, 1, 2)),
+    agent=_K8_AGENT + (("tau", 1e-2),), label="k8-tau1e-2")
+"""The other side of :data:`ACTIVE_LONG_TAU`, at ``T = 100``: at the protocol's rate 0.005 and
+8 updates per episode the last reward takes about 2475 episodes to reach the first step
+through the target network (:func:`~.results.travel_episodes`), more than the 2000 that a
+run trains; at twice the rate it takes half as many. Both arms, 3 seeds."""
+ACTIVE_LONG_TAU_CONTINUED = dataclasses.replace(
+    _tmaze("active-long-tau-continued",
+           "The slower target network trained on: the runs of active-long-tau continued from "
+           "2000 to 4000 episodes",
+           ACTIVE, (GPT_2_QK,), dataclasses.replace(ACTIVE_LONG_TAU.full, num_episodes=4000),
+           agent=ACTIVE_LONG_TAU.agent, label="k8-tau1e-3-cont"),
+    quick=dataclasses.replace(_QUICK, num_episodes=200), continues="active-long-tau")
+"""The budget test of :data:`ACTIVE_LONG_TAU`: its 3 runs trained on at the same protocol,
+epsilon staying at ``1/T``, to twice the episodes, to see whether the final reward reaches the
+first step once the targets move slowly enough to stay in the range of the returns."""
 
 
 # -- the pixel tasks (settings explained in :mod:`.pixel`) --------------------------------------
@@ -565,7 +588,7 @@ OCCLUSION = ExperimentSpec(
     title="Short-term memory: -P / -V occlusion tasks, TD3 with LSTM or GPT (paper's Sec. 5.3)",
     sweep="env", env=None, algo="td3_context", arms=OCCLUSION_ARMS,
     quick=Budget(grid=(_PENDULUM_P,), seeds=(0,), eval_every=2, eval_episodes=2,
-                 updates_per_step=OCCLUSION_UPDATES_PER_STEP,
+                 updates_per_step=OCCLUSION_UPDATES_PER_STEP / 4,  # 50 updates per run
                  per_value=((_PENDULUM_P, _steps(400, 2, 2)),)),
     full=Budget(grid=(_PENDULUM_P, _PENDULUM_V, _CHEETAH_P), seeds=(0, 1, 2), eval_every=4,
                 eval_episodes=5, updates_per_step=OCCLUSION_UPDATES_PER_STEP,
@@ -596,6 +619,8 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
     ACTIVE_LONG_TAU,
+    ACTIVE_LONG_TAU_CONTINUED,
+    ACTIVE_LONG_FAST_TARGET,
     _pixel("visual-match",
            "Memory with pixels: Passive Visual Match (paper's Sec. 5.1, pixel-task figure)",
            VISUAL_MATCH, _VM_QUICK,
