@@ -201,6 +201,9 @@ def test_credit_rows_and_text_count_what_the_runs_lack():
         "path, and 1 more relearns it within 100 supervised updates." in words
     assert "Their networks can carry" not in words  # one never relearns it
     assert words.endswith("Of the 2 runs at or above 0.9, 2 step left first.")
+    one = " ".join(credit_text(rows[:2]).split("\n\n")[1].split())  # one of each
+    assert one.startswith("Of the 1 run that ends below a final success of 0.9, 1 does not")
+    assert one.endswith("Of the 1 run at or above 0.9, 1 steps left first.")
 
 
 def test_walk_text_counts_the_runs_whose_memory_turns_them_early():

@@ -273,7 +273,8 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
     low = [r for r in rows if r["success"] < solved]
     high = [r for r in rows if r["success"] >= solved]
     right = [r for r in low if not r["steps_left"]]
-    text = [f"Of the {len(low)} runs that end below a final success of {solved:g}, "
+    text = [f"Of the {_count(len(low), 'run that ends', 'runs that end')} below a final "
+            f"success of {solved:g}, "
             f"{_count(len(right), 'does', 'do')} not step left first."]
     if right:
         keep = [r for r in right if r["remembers"]]
@@ -287,7 +288,7 @@ def credit_text(rows: list[dict[str, Any]], solved: float = 0.9) -> str:
             text.append("Their networks can carry the goal to the junction; what they miss "
                         "is the first step, whose reward comes only at the end.")
     if high:
-        text.append(f"Of the {len(high)} runs at or above {solved:g}, "
+        text.append(f"Of the {_count(len(high), 'run', 'runs')} at or above {solved:g}, "
                     f"{_count(sum(r['steps_left'] for r in high), 'steps', 'step')} left first.")
     return "\n".join(lines) + "\n\n" + wrap(" ".join(text), indent="")
 
@@ -337,14 +338,16 @@ def first_step_text(rows: list[dict[str, Any]]) -> str:
     text += (f". {len(short)} trained fewer episodes than the last reward takes to reach the "
              "first step, one step back per lag of the target network")
     if short:
-        long = [r for r in rows if r["episodes"] >= r["travel"]]
-        text += (": their largest Q(h_1, a) lies between {:.2f} and {:.2f}".format(
-            *_q1_range(short)) + (", against {:.2f} to {:.2f} in the {} others".format(
-                *_q1_range(long), len(long)) if long else ""))
+        lo, hi = _q1_range(short)
+        text += f": their largest Q(h_1, a) lies between {lo:.2f} and {hi:.2f}"
+        if long := [r for r in rows if r["episodes"] >= r["travel"]]:
+            lo, hi = _q1_range(long)
+            text += f", against {lo:.2f} to {hi:.2f} in the {len(long)} others"
     return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
 
 
 def _q1_range(rows: list[dict[str, Any]]) -> tuple[float, float]:
+    """The smallest and the largest ``q1`` of ``rows``."""
     return min(r["q1"] for r in rows), max(r["q1"] for r in rows)
 
 
