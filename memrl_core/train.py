@@ -163,6 +163,11 @@ class TrainConfig:
             raise ValueError(f"not options of TrainConfig: {unknown}")
         return cls(**saved, model=ModelConfig(**model))
 
+    def updates_for_episode(self, steps: int) -> float:
+        """The gradient updates owed to an episode of ``steps`` steps: ``updates_per_episode``,
+        or ``updates_per_step`` times its steps."""
+        return self.updates_per_episode or self.updates_per_step * steps
+
     def agent_config(self) -> Any:
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {tuple(ALGOS)}, got {self.algo!r}")
@@ -657,7 +662,7 @@ class _Run:
             steps = len(e["actions"])
             self.episodes += 1
             self.env_steps += steps
-            self.credit += c.updates_per_episode or c.updates_per_step * steps
+            self.credit += c.updates_for_episode(steps)
         if len(self.replay) < c.learning_starts:
             self.credit = 0.0
             return

@@ -307,8 +307,7 @@ def first_step_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
         rows.append({"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
                      "q1": max(j["up"]["first_q"]), "bound": agent.gamma ** (r.T - 1),
                      "episodes": c.num_episodes,
-                     "travel": travel_episodes(r.T, agent.tau, c.updates_per_episode
-                                               or c.updates_per_step * r.T)})
+                     "travel": travel_episodes(r.T, agent.tau, c.updates_for_episode(r.T))})
     return rows
 
 
@@ -323,8 +322,7 @@ def first_step_text(rows: list[dict[str, Any]]) -> str:
     for arm, by_T in _by_arm_and_T(rows):
         lines.append(arm.label)
         for T, group in by_T:
-            q1 = [r["q1"] for r in group]
-            spread = f"{min(q1):.2f} to {max(q1):.2f}"
+            spread = "{:.2f} to {:.2f}".format(*_q1_range(group))
             lines.append(f"  T = {T:<5d} {len(group):4d} {group[0]['bound']:6.2f} "
                          f"{spread:>18s} {sum(r['q1'] > r['bound'] for r in group):6d} "
                          f"{_span([r['episodes'] for r in group]):>8s} "

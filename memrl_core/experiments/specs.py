@@ -250,8 +250,7 @@ class RunSpec:
     def updates_per_episode(self) -> float:
         """Gradient updates per episode collected: the budget's ``updates_per_episode``, or
         ``updates_per_step`` times the ``T`` steps of an episode."""
-        c = self.config()
-        return c.updates_per_episode or c.updates_per_step * self.T
+        return self.config().updates_for_episode(self.T)
 
     def cost(self) -> float:
         """A rough relative cost, for scheduling the longest runs first: the run's updates,
