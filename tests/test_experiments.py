@@ -689,6 +689,12 @@ def test_mean_q_text_finds_where_the_seed_mean_crosses_the_bound():
     assert lines[2] == f"    passive-long (2 seeds): above it from episode 300, at most " \
                        f"{bound + 0.2:.2f}"
     assert lines[3] == "    passive-long-continued (1 seed): never above it, at most -0.20"
+    narrow = mean_q_text([crossing, flat], specs_module.GPT_1_QK, 100, width=50).splitlines()
+    assert narrow[:2] == lines[:2] and max(map(len, narrow[2:])) <= 50
+    assert narrow[2:] == ["    passive-long (2 seeds): above it from episode",
+                          f"      300, at most {bound + 0.2:.2f}",
+                          "    passive-long-continued (1 seed): never above",
+                          "      it, at most -0.20"]
     assert mean_q_text([flat], specs_module.LSTM, 100) == "no runs of LSTM at T = 100"
 
 

@@ -508,12 +508,12 @@ ACTIVE_LONG_FAST_TARGET = _tmaze(
     "active-long-fast-target",
     "A faster target network at the protocol of active-long: Active T-Maze at T = 100, "
     "target update rate 0.01",
-    ACTIVE, (LSTM, GPT_2_QK), dataclasses.replace(_k8((100,)), seeds=(0, 1, 2)),
-    agent=_K8_AGENT + (("tau", 1e-2),), label="k8-tau1e-2")
+    ACTIVE, (LSTM, GPT_2_QK), _k8((100,)), agent=_K8_AGENT + (("tau", 1e-2),),
+    label="k8-tau1e-2")
 """The other side of :data:`ACTIVE_LONG_TAU`, at ``T = 100``: at the protocol's rate 0.005 and
 8 updates per episode the last reward takes about 2475 episodes to reach the first step
 through the target network (:func:`~.results.travel_episodes`), more than the 2000 that a
-run trains; at twice the rate it takes half as many. Both arms, 3 seeds."""
+run trains; at twice the rate it takes half as many. Both arms, 5 seeds."""
 ACTIVE_LONG_TAU_CONTINUED = dataclasses.replace(
     _tmaze("active-long-tau-continued",
            "The slower target network trained on: the runs of active-long-tau continued from "

@@ -443,10 +443,12 @@ def collapse_text(runs: Sequence[RunResult], drop: float = 0.25, width: int = 76
     return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
 
 
-def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> str:
+def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int,
+                width: int = 76) -> str:
     """For each sweep, the episode at which the mean over the seeds of ``arm`` at ``T`` of the
     logged ``Q(h_t, a_t)`` first rose above :func:`~.results.q_bound` (or that it did not),
-    and the highest that mean reached."""
+    and the highest that mean reached; a sweep's line that is longer than ``width`` goes on
+    indented below."""
     swept = [(res, runs) for res in sweeps if (runs := res.select(arm, T))]
     if not swept:
         return f"no runs of {arm.label} at T = {T}"
@@ -458,8 +460,9 @@ def mean_q_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int) -> str:
         above = np.nan_to_num(q, nan=-np.inf) > bound
         when = (f"above it from episode {int(runs[0].log['episodes'][np.argmax(above)])}"
                 if above.any() else "never above it")
-        lines.append(f"    {res.spec.name} ({len(runs)} seed{'s' * (len(runs) > 1)}): "
-                     f"{when}, at most {np.nanmax(q):.2f}")
+        lines += textwrap.wrap(f"    {res.spec.name} ({len(runs)} seed{'s' * (len(runs) > 1)}): "
+                               f"{when}, at most {np.nanmax(q):.2f}", width,
+                               subsequent_indent=" " * 6)
     return "\n".join(lines)
 
 
