@@ -5,10 +5,11 @@ calculators (the Passive T-Maze); bad arguments get errors naming them."""
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 from cue_chains import last_step_cue, noisy_memoryless, reward_cue, transition_cue
 
 from memrl_core.envs.tmaze_policies import TMazeProbe
-from memrl_core.lengths import reward_memory_length, transition_memory_length
+from memrl_core.lengths import predictive, reward_memory_length, transition_memory_length
 from memrl_core.lengths.predictive import predictive_memory_lengths
 from memrl_core.lengths.tasks import active_tmaze, passive_tmaze
 
@@ -86,3 +87,38 @@ def test_cartpole_with_and_without_velocities(occlude, m_transit):
 def test_bad_arguments_are_refused(kwargs, error, match):
     with pytest.raises(error, match=match):
         predictive_memory_lengths(noisy_memoryless(10, 3, seed=0), **kwargs)
+
+
+def test_the_stacked_fits_are_the_fits_of_each_window_alone():
+    """The windows' MLPs train together, each on its own columns of the longest window's
+    inputs. Those columns are the window's own inputs, and each stacked fit follows the plain
+    loop of one MLP: the same initial weights under its seed, the same batches and Adam steps,
+    so the held-out losses agree to float rounding."""
+    r = noisy_memoryless(200, 5, seed=0)
+    obs_table, _ = predictive._tables(r)
+    groups = predictive._time_groups(r, 16)
+    ks, tail, steps, seeds = [0, 1, 3], int(groups.max()) + 2, 30, [7, 9, 11]
+    x = predictive._window_inputs(r, ks[-1], obs_table, groups)
+    cols = predictive._window_columns(
+        [predictive._input_width(r, k, obs_table, tail) for k in ks], tail)
+    y = torch.as_tensor(r.rewards, dtype=torch.float32)[:, None]
+    train = torch.arange(r.steps) % 3 > 0
+    stacked = predictive._fit_and_score(x, cols, y, train, 0, 16, steps, seeds)
+    for k, c, seed, loss in zip(ks, cols, seeds, stacked, strict=True):
+        alone = predictive._window_inputs(r, k, obs_table, groups)
+        assert torch.equal(x[:, c], alone)
+        torch.manual_seed(seed)
+        model = torch.nn.Sequential(torch.nn.Linear(alone.shape[1], 16), torch.nn.ReLU(),
+                                    torch.nn.Linear(16, 16), torch.nn.ReLU(),
+                                    torch.nn.Linear(16, 1))
+        optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
+        rows = torch.nonzero(train).squeeze(1)
+        for _ in range(steps):
+            batch = rows[torch.randint(len(rows), (256,))]
+            optimiser.zero_grad()
+            ((model(alone[batch]) - y[batch]) ** 2).sum(dim=1).mean().backward()
+            optimiser.step()
+            schedule.step()
+        with torch.no_grad():
+            assert torch.allclose(loss, ((model(alone) - y) ** 2).sum(dim=1), atol=1e-5)

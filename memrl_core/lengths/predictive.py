@@ -35,11 +35,14 @@ lengths are over the histories the behaviour visits, as for counting
 (:mod:`memrl_core.lengths.rollouts`). ``pool_time=True`` leaves ``t`` out of the inputs: the
 time-homogeneous reading of :mod:`memrl_core.lengths.estimate`.
 
-**Cost.** The training steps are fixed, so the time grows slowly with the samples; the inputs
-of one window are built at a time, as float32 rows of about ``k (|O| + |A|) + 17`` columns
-(``t``'s group and ``t / T``). ``benchmarks/bench_estimators.py --predictive`` measures
-both: 10^4 episodes of 100 steps (10^6 samples, windows up to 4) took 15 s and a peak of
-1.3 GiB resident (torch included) on one core of a busy 2-core machine.
+**Cost.** The training steps are fixed, so the time grows slowly with the samples. The inputs
+of the longest window ``K`` are built once, as float32 rows of about ``K (|O| + |A|) + 17``
+columns (``t``'s group and ``t / T``); a shorter window's inputs are a prefix of those
+columns and the same columns of ``t``, so the MLPs of all windows train together as one
+stacked model (:class:`_StackedMLPs`), each reading its own columns, each fit the one it
+would be alone. ``benchmarks/bench_estimators.py --predictive`` measures both: 10^4
+episodes of 100 steps (10^6 samples, windows up to 4) took 20 s and a peak of 0.8 GiB
+resident (torch included) on one core of a busy 2-core machine.
 """
 
 from __future__ import annotations
@@ -74,6 +77,9 @@ class); more are standardised vectors."""
 
 MIN_GROUP_EPISODES = 10
 """A group of steps is compared apart only where this many held-out episodes reach it."""
+
+EVAL_ROWS = 2**16
+"""The held-out losses are computed this many rows at a time."""
 
 DEFAULT_LONGEST = 10
 """The default ladder is ``k = 0 .. min(longest episode, DEFAULT_LONGEST)``."""
@@ -200,36 +206,96 @@ def _window_inputs(r: Rollouts, k: int, obs_table: torch.Tensor,
     return torch.cat(parts, dim=1)
 
 
-def _fit_and_score(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int,
-                   hidden: int, steps: int, seed: int) -> torch.Tensor:
-    """Per-step held-out losses of an MLP fitted on the rows ``train`` (``classes > 0``:
-    cross-entropy over that many classes; else squared error summed over ``y``'s columns)."""
+class _StackedMLPs(nn.Module):
+    """One :func:`_mlp` per window of the ladder, trained as one. All read the inputs of the
+    longest window: window ``i`` its columns ``cols[i]`` (the columns of its own inputs, in
+    their order) through its own first layer, then the later layers, stacked. Each starts
+    from the weights of ``models[i]`` and computes, and is trained as, that MLP."""
+
+    def __init__(self, models: list[nn.Sequential], cols: list[torch.Tensor]) -> None:
+        super().__init__()
+        self.cols = cols
+        self.first = nn.ModuleList([m[0] for m in models])
+        self.weights = nn.ParameterList([torch.stack([m[j].weight.detach().T for m in models])
+                                         for j in (2, 4)])
+        self.biases = nn.ParameterList([torch.stack([m[j].bias.detach()[None] for m in models])
+                                        for j in (2, 4)])
+
+    def forward(self, x: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+        """The outputs ``[windows, batch, outputs]``, window ``i``'s on the rows ``rows[i]``
+        of ``x`` (``rows``: ``[windows, batch]``)."""
+        h = torch.stack([first(x[r[:, None], c]) for first, r, c in
+                         zip(self.first, rows, self.cols, strict=True)])
+        return self._later(h, slice(None))
+
+    def window(self, x: torch.Tensor, i: int) -> torch.Tensor:
+        """Window ``i``'s outputs ``[rows, outputs]`` on every row of ``x``."""
+        return self._later(self.first[i](x[:, self.cols[i]]), i)
+
+    def _later(self, h: torch.Tensor, pick: int | slice) -> torch.Tensor:
+        for w, b in zip(self.weights, self.biases, strict=True):
+            h = (torch.baddbmm(b, torch.relu(h), w) if h.dim() == 3
+                 else torch.addmm(b[pick, 0], torch.relu(h), w[pick]))
+        return h
+
+
+def _window_columns(widths: list[int], tail: int) -> list[torch.Tensor]:
+    """The columns of each window's inputs among those of the longest window: a window's inputs
+    are a prefix of the longest one's (``a_t``, then ``o_{t-j}, a_{t-j}`` for ``j < k``) and the
+    same ``tail`` columns of ``t`` at the end."""
+    width = widths[-1]
+    return [torch.cat([torch.arange(w - tail), torch.arange(width - tail, width)])
+            for w in widths]
+
+
+def _input_width(r: Rollouts, k: int, obs_table: torch.Tensor, tail: int) -> int:
+    """The columns of window ``k``'s inputs (:func:`_window_inputs`): ``a_t``, ``k``
+    observations, ``k - 1`` earlier actions and the ``tail`` columns of ``t``."""
+    action = r.num_actions + 1
+    return action + k * obs_table.shape[1] + max(k - 1, 0) * action + tail
+
+
+def _fit_and_score(x: torch.Tensor, cols: list[torch.Tensor], y: torch.Tensor,
+                   train: torch.Tensor, classes: int, hidden: int, steps: int,
+                   seeds: list[int]) -> list[torch.Tensor]:
+    """Per-step held-out losses of one MLP per window (``x``: the longest window's inputs,
+    ``cols``: each window's columns), fitted on the rows ``train`` (``classes > 0``:
+    cross-entropy over that many classes; else squared error summed over ``y``'s columns).
+    Window ``i`` is fitted as on its own under ``seeds[i]``: its initial weights, its batches
+    and its Adam steps are those of a fit of its :func:`_mlp` alone."""
     threads = torch.get_num_threads()
     # one thread: these small matrices gain nothing from more, and lose much on a busy machine
     torch.set_num_threads(1)
     try:
-        return _fit(x, y, train, classes, hidden, steps, seed)
+        return _fit(x, cols, y, train, classes, hidden, steps, seeds)
     finally:
         torch.set_num_threads(threads)
 
 
-def _fit(x: torch.Tensor, y: torch.Tensor, train: torch.Tensor, classes: int, hidden: int,
-         steps: int, seed: int) -> torch.Tensor:
+def _fit(x: torch.Tensor, cols: list[torch.Tensor], y: torch.Tensor, train: torch.Tensor,
+         classes: int, hidden: int, steps: int, seeds: list[int]) -> list[torch.Tensor]:
+    models, generators = [], []
     with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        model = _mlp(x.shape[1], hidden, classes or y.shape[1])
-        optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
-        rows = torch.nonzero(train).squeeze(1)
-        for _ in range(steps):
-            batch = rows[torch.randint(len(rows), (256,))]
-            loss = _loss(model(x[batch]), y[batch], classes).mean()
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            schedule.step()
-        with torch.no_grad():
-            return _loss(model(x), y, classes)
+        for c, seed in zip(cols, seeds, strict=True):  # a window's draws: weights, then batches
+            torch.manual_seed(seed)
+            models.append(_mlp(len(c), hidden, classes or y.shape[1]))
+            generators.append(torch.Generator().set_state(torch.get_rng_state()))
+    model = _StackedMLPs(models, cols)
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, steps)
+    rows = torch.nonzero(train).squeeze(1)
+    for _ in range(steps):
+        batch = rows[torch.stack([torch.randint(len(rows), (256,), generator=g)
+                                  for g in generators])]
+        loss = _loss(model(x, batch).flatten(0, 1), y[batch].flatten(0, 1), classes)
+        optimiser.zero_grad()
+        loss.view(len(seeds), -1).mean(dim=1).sum().backward()  # each window its own mean
+        optimiser.step()
+        schedule.step()
+    with torch.no_grad():  # in parts of rows, so that no window's activations fill memory
+        return [torch.cat([_loss(model.window(part, i), target, classes) for part, target
+                           in zip(x.split(EVAL_ROWS), y.split(EVAL_ROWS), strict=True)])
+                for i in range(len(seeds))]
 
 
 def _loss(pred: torch.Tensor, y: torch.Tensor, classes: int) -> torch.Tensor:
@@ -355,14 +421,16 @@ def predictive_memory_lengths(
         targets["r_t"] = ((rewards - rewards.mean()) / rewards.std(), 0)
     losses: dict[str, list[torch.Tensor]] = {name: [] for name in targets}
     group_of_step = _time_groups(r, time_groups)
+    groups = None if pool_time else group_of_step
+    x = _window_inputs(r, ladder[-1], obs_table, groups)
+    tail = 0 if groups is None else int(groups.max()) + 2  # t's group, one-hot, and t / T
+    cols = _window_columns([_input_width(r, k, obs_table, tail) for k in ladder], tail)
     bar = tqdm(total=len(ladder) * len(targets), disable=not progress, unit="fit",
                desc="fits")
-    for i, k in enumerate(ladder):
-        x = _window_inputs(r, k, obs_table, None if pool_time else group_of_step)
-        for j, (name, (y, classes)) in enumerate(targets.items()):
-            losses[name].append(_fit_and_score(x, y, train, classes, hidden, train_steps,
-                                               fit_seed + 2 * i + j))
-            bar.update()
+    for j, (name, (y, classes)) in enumerate(targets.items()):
+        seeds = [fit_seed + 2 * i + j for i in range(len(ladder))]
+        losses[name] = _fit_and_score(x, cols, y, train, classes, hidden, train_steps, seeds)
+        bar.update(len(ladder))
     bar.close()
     ladders = {name: _ladder(name, per_step, r, test, group_of_step, ladder, confidence,
                              tolerance, rng, resamples) for name, per_step in losses.items()}
