@@ -8,7 +8,8 @@ import pytest
 import torch
 
 import memrl_core.envs  # noqa: F401  (registers the T-Mazes)
-from memrl_core.envs.tmaze import DOWN, LEFT, RIGHT, UP
+from memrl_core.envs.tmaze import DOWN, LEFT, RIGHT, UP, ActiveTMazeVectorEnv
+from memrl_core.envs.tmaze_policies import MarkovianPolicy
 from memrl_core.experiments import get_experiment
 from memrl_core.experiments.junction import (
     credit_rows,
@@ -235,7 +236,8 @@ def test_walk_text_counts_the_runs_whose_memory_turns_them_early():
 def test_first_step_values_are_set_beside_gamma_to_the_T_minus_1():
     """At T = 20 and gamma = 0.99 no first-step value can exceed 0.99^19 = 0.826 (every reward
     is at most 0 but the last, at most 1). Of three readouts 1.5 lies above it (1.8 times), 0.5
-    and 0.8 do not; a passive run and a readout without the first step are left out. At the
+    and 0.8 do not: 0.5 lies nearest the memoryless walk's 0.413, 0.8 nearest the bound; a
+    passive run and a readout without the first step are left out. At the
     protocol's tau = 0.005 and 8 updates per episode the last reward needs (20 - 1) / (0.005 *
     8) = 475 episodes to reach the first step: the run of 400 episodes trained fewer."""
     config = dataclasses.asdict(get_experiment("active-long").run("full", GPT_2_QK, 20, 0)
@@ -259,11 +261,36 @@ def test_first_step_values_are_set_beside_gamma_to_the_T_minus_1():
     assert rows[1]["travel"] == pytest.approx(475)
     assert table.splitlines()[1:] == [
         GPT_2_QK.label,
-        "  T = 20       2   0.83       0.50 to 1.50      1 400-2000     475",
+        "  T = 20       2   0.83   0.41       0.50 to 1.50      1 400-2000     475",
         LSTM.label,
-        "  T = 20       1   0.83       0.80 to 0.80      0     2000     475"]
+        "  T = 20       1   0.83   0.41       0.80 to 0.80      0     2000     475"]
     assert " ".join(words.split()) == (
         "1 of 3 runs value the first step above the most any policy earns from it, at most "
-        "1.8 times that bound. 1 trained fewer episodes than the last reward takes to reach "
-        "the first step, one step back per lag of the target network: their largest "
-        "Q(h_1, a) lies between 0.50 and 0.50, against 0.80 to 1.50 in the 2 others.")
+        "1.8 times that bound. Of the 2 under it, 0 lie nearest 0 (no credit has arrived), 1 "
+        "nearest the value of the memoryless walk that guesses at the junction (the credit of "
+        "that walk) and 1 nearest the bound (the credit of the step left). 1 trained fewer "
+        "episodes than the last reward takes to reach the first step, one step back per lag "
+        "of the target network: their largest Q(h_1, a) lies between 0.50 and 0.50, against "
+        "0.80 to 1.50 in the 2 others.")
+
+
+@pytest.mark.parametrize("T", [4, 20, 100])
+def test_the_guess_beside_the_bound_is_the_discounted_return_of_the_memoryless_walk(T):
+    """Rolled out on the Active T-Maze, the best memoryless policy (right, then up at J) earns
+    from the first step, discounted by the protocol's gamma and averaged over the two goals,
+    the value ``first_step_rows`` sets beside the bound."""
+    config = get_experiment("active-long").run("full", LSTM, 100, 0).config()
+    gamma = config.agent_config().gamma
+    env, policy = ActiveTMazeVectorEnv(num_envs=64, T=T), MarkovianPolicy()
+    obs, info = env.reset(seed=0)
+    policy.reset(env.num_envs)
+    value = np.zeros(env.num_envs)
+    for t in range(T):
+        obs, reward, _, _, _ = env.step(policy(obs))
+        value += gamma ** t * reward
+    per_goal = [value[info["goal"] == g].mean() for g in (0, 1)]
+    meta = {"config": {**dataclasses.asdict(config), "env": ACTIVE}, "final_success": 0.5,
+            "junction": {g: {"first_q": [0.0] * 4} for g in ("up", "down")}}
+    runs = [RunResult(f"lstm-{T}-0", LSTM, T, T, 0, {}, meta)]
+    rows = first_step_rows(ExperimentResults(get_experiment("active-long"), "full", runs, {}))
+    assert rows[0]["guess"] == pytest.approx(np.mean(per_goal), rel=1e-12)

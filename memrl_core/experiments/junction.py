@@ -23,7 +23,7 @@ row: a soft cap ``c tanh(s / c)`` passes no gradient where they all lie far belo
 :func:`relearn` asks whether the network itself can still learn the goal at the junction;
 :func:`junction_rows` collects the readouts that ``reproduce`` stored in ``runs.json``;
 :func:`first_step_rows` sets the first step's Q-values beside the most any policy earns from
-there.
+there and beside what the best memoryless policy earns.
 """
 
 from __future__ import annotations
@@ -297,15 +297,18 @@ def first_step_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
     """One row per Active T-Maze run of ``results`` (as :func:`credit_rows`) with ``q1``, the
     largest Q-value of its final agent at the first step (over the four actions), and
     ``bound``, ``gamma^(T - 1)``: the most any policy earns from the first step, since every
-    reward is at most 0 but the last, at most 1 and ``T - 1`` steps later; ``episodes``, those
-    it trained, and ``travel``, those the last reward takes to reach the first step's value
-    at its protocol (:func:`~.results.travel_episodes`)."""
+    reward is at most 0 but the last, at most 1 and ``T - 1`` steps later; ``guess``,
+    ``gamma^(T - 1) / 2``: what the best memoryless policy earns from there, which walks right
+    with no penalty and guesses at ``J``, so that its last reward is 1 for one goal of two;
+    ``episodes``, those it trained, and ``travel``, those the last reward takes to reach the
+    first step's value at its protocol (:func:`~.results.travel_episodes`)."""
     rows = []
     for r, j in _active_readouts(results, "first_q"):
         c = TrainConfig.from_json(r.meta["config"])
         agent = c.agent_config()
+        bound = agent.gamma ** (r.T - 1)
         rows.append({"run_id": r.run_id, "arm": r.arm, "T": r.T, "seed": r.seed,
-                     "q1": max(j["up"]["first_q"]), "bound": agent.gamma ** (r.T - 1),
+                     "q1": max(j["up"]["first_q"]), "bound": bound, "guess": bound / 2,
                      "episodes": c.num_episodes,
                      "travel": travel_episodes(r.T, agent.tau, c.updates_for_episode(r.T))})
     return rows
@@ -313,18 +316,21 @@ def first_step_rows(*results: ExperimentResults | None) -> list[dict[str, Any]]:
 
 def first_step_text(rows: list[dict[str, Any]]) -> str:
     """:func:`first_step_rows` as a table, a line per (arm, T): the runs, the bound, the
-    smallest and the largest of their ``q1``, how many lie above the bound, and the episodes
-    the runs trained beside those the last reward takes to reach the first step; then how
-    many runs lie above the bound, and by how much at most, and how many trained fewer
-    episodes than that travel takes."""
-    lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'largest Q(h_1, a)':>18s} {'above':>6s} "
-             f"{'trained':>8s} {'travel':>7s}"]
+    memoryless walk's value, the smallest and the largest of their ``q1``, how many lie above
+    the bound, and the episodes the runs trained beside those the last reward takes to reach
+    the first step; then how many runs lie above the bound, and by how much at most; which of
+    0 (no credit yet), the walk's value (the credit of a walk that guesses) and the bound
+    (the credit of the step left) the others lie nearest; and how many trained fewer episodes
+    than that travel takes."""
+    lines = [f"{'':10s} {'runs':>4s} {'bound':>6s} {'guess':>6s} {'largest Q(h_1, a)':>18s} "
+             f"{'above':>6s} {'trained':>8s} {'travel':>7s}"]
     for arm, by_T in _by_arm_and_T(rows):
         lines.append(arm.label)
         for T, group in by_T:
             spread = "{:.2f} to {:.2f}".format(*_q1_range(group))
             lines.append(f"  T = {T:<5d} {len(group):4d} {group[0]['bound']:6.2f} "
-                         f"{spread:>18s} {sum(r['q1'] > r['bound'] for r in group):6d} "
+                         f"{group[0]['guess']:6.2f} {spread:>18s} "
+                         f"{sum(r['q1'] > r['bound'] for r in group):6d} "
                          f"{_span([r['episodes'] for r in group]):>8s} "
                          f"{_span([round(r['travel']) for r in group]):>7s}")
     above = [r for r in rows if r["q1"] > r["bound"]]
@@ -333,6 +339,12 @@ def first_step_text(rows: list[dict[str, Any]]) -> str:
             "policy earns from it")
     if above:
         text += f", at most {max(r['q1'] / r['bound'] for r in above):.1f} times that bound"
+    if under := [r for r in rows if r["q1"] <= r["bound"]]:
+        nearest = [_nearest_mark(r) for r in under]
+        text += (f". Of the {len(under)} under it, {nearest.count('0')} lie nearest 0 (no "
+                 f"credit has arrived), {nearest.count('guess')} nearest the value of the "
+                 "memoryless walk that guesses at the junction (the credit of that walk) and "
+                 f"{nearest.count('bound')} nearest the bound (the credit of the step left)")
     text += (f". {len(short)} trained fewer episodes than the last reward takes to reach the "
              "first step, one step back per lag of the target network")
     if short:
@@ -342,6 +354,13 @@ def first_step_text(rows: list[dict[str, Any]]) -> str:
             lo, hi = _q1_range(long)
             text += f", against {lo:.2f} to {hi:.2f} in the {len(long)} others"
     return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
+
+
+def _nearest_mark(row: dict[str, Any]) -> str:
+    """Which of ``0``, the memoryless walk's value (``guess``) and the ``bound`` lies nearest
+    the row's ``q1``."""
+    marks = {"0": 0.0, "guess": row["guess"], "bound": row["bound"]}
+    return min(marks, key=lambda k: abs(row["q1"] - marks[k]))
 
 
 def _q1_range(rows: list[dict[str, Any]]) -> tuple[float, float]:
