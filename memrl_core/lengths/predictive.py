@@ -226,16 +226,17 @@ class _StackedMLPs(nn.Module):
         of ``x`` (``rows``: ``[windows, batch]``)."""
         h = torch.stack([first(x[r[:, None], c]) for first, r, c in
                          zip(self.first, rows, self.cols, strict=True)])
-        return self._later(h, slice(None))
+        return self._later(h)
 
     def window(self, x: torch.Tensor, i: int) -> torch.Tensor:
         """Window ``i``'s outputs ``[rows, outputs]`` on every row of ``x``."""
         return self._later(self.first[i](x[:, self.cols[i]]), i)
 
-    def _later(self, h: torch.Tensor, pick: int | slice) -> torch.Tensor:
+    def _later(self, h: torch.Tensor, window: int | None = None) -> torch.Tensor:
+        """The later layers: all windows' (``h``: ``[windows, batch, hidden]``), or one's."""
         for w, b in zip(self.weights, self.biases, strict=True):
-            h = (torch.baddbmm(b, torch.relu(h), w) if h.dim() == 3
-                 else torch.addmm(b[pick, 0], torch.relu(h), w[pick]))
+            h = (torch.baddbmm(b, torch.relu(h), w) if window is None
+                 else torch.addmm(b[window, 0], torch.relu(h), w[window]))
         return h
 
 
@@ -419,7 +420,7 @@ def predictive_memory_lengths(
     rewards = torch.as_tensor(r.rewards, dtype=torch.float32)[:, None]
     if rewards.std() > 0:
         targets["r_t"] = ((rewards - rewards.mean()) / rewards.std(), 0)
-    losses: dict[str, list[torch.Tensor]] = {name: [] for name in targets}
+    losses: dict[str, list[torch.Tensor]] = {}
     group_of_step = _time_groups(r, time_groups)
     groups = None if pool_time else group_of_step
     x = _window_inputs(r, ladder[-1], obs_table, groups)
