@@ -97,15 +97,14 @@ def test_the_stacked_fits_are_the_fits_of_each_window_alone():
     r = noisy_memoryless(200, 5, seed=0)
     obs_table, _ = predictive._tables(r)
     groups = predictive._time_groups(r, 16)
-    ks, tail, steps, seeds = [0, 1, 3], int(groups.max()) + 2, 30, [7, 9, 11]
-    x = predictive._window_inputs(r, ks[-1], obs_table, groups)
-    cols = predictive._window_columns(
-        [predictive._input_width(r, k, obs_table, tail) for k in ks], tail)
+    ks, steps, seeds = [0, 1, 3], 30, [7, 9, 11]
+    x, cols = predictive._window_inputs(r, ks, obs_table, groups)
     y = torch.as_tensor(r.rewards, dtype=torch.float32)[:, None]
     train = torch.arange(r.steps) % 3 > 0
     stacked = predictive._fit_and_score(x, cols, y, train, 0, 16, steps, seeds)
     for k, c, seed, loss in zip(ks, cols, seeds, stacked, strict=True):
-        alone = predictive._window_inputs(r, k, obs_table, groups)
+        alone, (own,) = predictive._window_inputs(r, [k], obs_table, groups)
+        assert torch.equal(own, torch.arange(alone.shape[1]))
         assert torch.equal(x[:, c], alone)
         torch.manual_seed(seed)
         model = torch.nn.Sequential(torch.nn.Linear(alone.shape[1], 16), torch.nn.ReLU(),

@@ -180,11 +180,12 @@ def _tables(r: Rollouts) -> tuple[torch.Tensor, bool]:
     return torch.tensor(table, dtype=torch.float32), one_hot
 
 
-def _window_inputs(r: Rollouts, k: int, obs_table: torch.Tensor,
-                   group_of_step: np.ndarray | None) -> torch.Tensor:
-    """Inputs of every step for window ``k``: ``o_{t-j}`` and ``a_{t-j}`` for ``j < k``
-    (zeros before the start), ``a_t``, and unless pooled (``group_of_step`` None) the group
-    of ``t``, one-hot, and ``t / T``."""
+def _window_inputs(r: Rollouts, ladder: Sequence[int], obs_table: torch.Tensor,
+                   group_of_step: np.ndarray | None) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """Inputs of every step for the longest window ``k`` of ``ladder``: ``a_t``, then
+    ``o_{t-j}`` and ``a_{t-j}`` for ``j < k`` (zeros before the start), and unless pooled
+    (``group_of_step`` None) the group of ``t``, one-hot, and ``t / T``. With them, the columns
+    of each window's own inputs, in their order: a prefix of these, and the columns of ``t``."""
     t = r.time_of_step
     steps = np.arange(r.steps)
     act_table = torch.cat([torch.eye(r.num_actions + 1)[:-1], torch.zeros(1, r.num_actions + 1)])
@@ -192,18 +193,22 @@ def _window_inputs(r: Rollouts, k: int, obs_table: torch.Tensor,
     parts = [act_table[torch.as_tensor(r.actions, dtype=torch.long)]]
     obs = torch.as_tensor(r.obs, dtype=torch.long)
     actions = torch.as_tensor(r.actions, dtype=torch.long)
-    for j in range(k):
+    ends = [parts[0].shape[1]]  # ends[j]: the width of window j's inputs before those of t
+    for j in range(ladder[-1]):
         present = torch.as_tensor(t > j)
         o = torch.where(present, obs[torch.as_tensor(r.obs_position(steps, j))], -1)
         parts.append(obs_table[o])
         if j:
             a = torch.where(present, actions[torch.as_tensor(np.maximum(steps - j, 0))], -1)
             parts.append(act_table[a])
+        ends.append(sum(p.shape[1] for p in parts))
     if group_of_step is not None:
         groups = int(group_of_step.max()) + 1
         parts.append(torch.eye(groups)[torch.as_tensor(group_of_step)])
         parts.append(torch.as_tensor(t / r.lengths.max(), dtype=torch.float32)[:, None])
-    return torch.cat(parts, dim=1)
+    x = torch.cat(parts, dim=1)
+    of_t = torch.arange(ends[-1], x.shape[1])
+    return x, [torch.cat([torch.arange(ends[k]), of_t]) for k in ladder]
 
 
 class _StackedMLPs(nn.Module):
@@ -238,22 +243,6 @@ class _StackedMLPs(nn.Module):
             h = (torch.baddbmm(b, torch.relu(h), w) if window is None
                  else torch.addmm(b[window, 0], torch.relu(h), w[window]))
         return h
-
-
-def _window_columns(widths: list[int], tail: int) -> list[torch.Tensor]:
-    """The columns of each window's inputs among those of the longest window: a window's inputs
-    are a prefix of the longest one's (``a_t``, then ``o_{t-j}, a_{t-j}`` for ``j < k``) and the
-    same ``tail`` columns of ``t`` at the end."""
-    width = widths[-1]
-    return [torch.cat([torch.arange(w - tail), torch.arange(width - tail, width)])
-            for w in widths]
-
-
-def _input_width(r: Rollouts, k: int, obs_table: torch.Tensor, tail: int) -> int:
-    """The columns of window ``k``'s inputs (:func:`_window_inputs`): ``a_t``, ``k``
-    observations, ``k - 1`` earlier actions and the ``tail`` columns of ``t``."""
-    action = r.num_actions + 1
-    return action + k * obs_table.shape[1] + max(k - 1, 0) * action + tail
 
 
 def _fit_and_score(x: torch.Tensor, cols: list[torch.Tensor], y: torch.Tensor,
@@ -423,9 +412,7 @@ def predictive_memory_lengths(
     losses: dict[str, list[torch.Tensor]] = {}
     group_of_step = _time_groups(r, time_groups)
     groups = None if pool_time else group_of_step
-    x = _window_inputs(r, ladder[-1], obs_table, groups)
-    tail = 0 if groups is None else int(groups.max()) + 2  # t's group, one-hot, and t / T
-    cols = _window_columns([_input_width(r, k, obs_table, tail) for k in ladder], tail)
+    x, cols = _window_inputs(r, ladder, obs_table, groups)
     bar = tqdm(total=len(ladder) * len(targets), disable=not progress, unit="fit",
                desc="fits")
     for j, (name, (y, classes)) in enumerate(targets.items()):
