@@ -26,8 +26,6 @@ MAX_UPDATE_RATE = 1000.0  # gradient updates per step or per episode
 MAX_SEED = 2**32 - 1
 
 
-
-
 def check_int(name: str, value: Any, lo: int, hi: int | None = None, owner: str = "") -> int:
     """Return ``value`` as an ``int`` or raise a ``TypeError``/``ValueError`` naming it."""
     allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"

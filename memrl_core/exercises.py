@@ -450,7 +450,6 @@ _LIVE = ("With a kernel, train both encoders at this T with the live-training wi
          "drawn behind them.")
 
 
-
 def _tmaze_winner(experiment: str, chapter: str, task: str, then: str = "") -> RunExercise:
     """Which encoder wins on a T-Maze (described by ``task``, ``then`` closing the question) at
     a ``T`` both mazes' sweeps ran."""
@@ -624,6 +623,7 @@ def execution_seconds(notebook: str | Path) -> float:
     cells = json.loads(Path(notebook).read_text())["cells"]
     spans = [c.get("metadata", {}).get("execution", {}) for c in cells
              if c["cell_type"] == "code"]
+
     def when(stamp: str) -> datetime:
         return datetime.fromisoformat(stamp.replace("Z", "+00:00"))  # Python 3.10 wants +00:00
 

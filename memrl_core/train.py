@@ -82,6 +82,7 @@ LOCK_FILE = ".lock"
 CHECKPOINT_KEYS = ("agent", "replay", "rng", "torch_rng", "cuda_rng", "counters", "rows", "sums",
                    "counts", "train_returns")
 
+
 class RunDirError(ValueError):
     """A run folder that cannot be used as asked: in use by another process, holding another
     run, or with a damaged file. The message names the folder or the file."""

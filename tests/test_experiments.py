@@ -811,7 +811,6 @@ def test_every_continued_run_is_its_source_with_more_episodes(budget):
             assert 0.1 * mine.num_episodes <= theirs.num_episodes  # epsilon_fraction 0.1
 
 
-
 @pytest.mark.parametrize(("name", "setting", "value", "T"),
                          [("active-long-lr", "lr", 3e-4, 50), ("active-long-tau", "tau", 1e-3, 50),
                           ("active-long-fast-target", "tau", 1e-2, 100)])

@@ -222,7 +222,6 @@ def test_table1_finding_counts_comparisons():
     assert table1_finding((7,), [by_name["Reacher-pomdp"]]).word == UNTESTED  # no model
 
 
-
 def test_an_ablation_differs_exactly_where_the_intervals_part(tmp_path: Path):
     # both seeds equal within a folder: every interval has half-width 0, so the intervals
     # overlap exactly where the two rates are equal

@@ -28,6 +28,7 @@ import numpy as np
 History = tuple[int, ...]
 """``h_{1:t} = (o_1, a_1, ..., a_{t-1}, o_t)``: observations at even, actions at odd indices."""
 
+
 def history_time(history: History) -> int:
     """The step ``t`` of ``h_{1:t}``: a history of length ``2t - 1``."""
     if len(history) % 2 != 1:

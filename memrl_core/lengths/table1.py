@@ -166,7 +166,6 @@ TABLE1: tuple[Table1Entry, ...] = (
 """Every row of the paper's Table 1, top (memory) block then bottom (credit-assignment) block."""
 
 
-
 def paper_bounds(text: str, T: int, n: int | None = None) -> tuple[int, int | None] | None:
     """The range ``[lo, hi]`` that the paper's entry ``text`` states at horizon ``T`` (and
     ``n``): ``"T"`` is ``[T, T]``, ``"2"`` is ``[2, 2]``, ``"<= 51"`` is ``[0, 51]``,
