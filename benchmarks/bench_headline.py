@@ -10,6 +10,11 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
                         sweeps and of the study (every T of ``passive-long``), the updates,
                         episodes and seconds of training until its first greedy evaluation
                         with success 1.0
+  --only widths         the network-size lever: ms per update of the QK-norm GPT at
+                        T = 100 and 200, batch 32, bf16, 1 thread, at the paper's widths
+                        (sequence model 128, observation and action embeddings 64, Q head
+                        (256, 256)) and at each divided by 2 and by 4, with the parameters of
+                        each
   --only five-seeds     trains the GPT arm of one setting (`--setting NAME`) at T = 100, 5
                         seeds on 2 worker processes, each stopping at its first evaluation with
                         return 1.0 (success 1.0 on all its greedy episodes), or at the end of its
@@ -19,6 +24,7 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
     .venv/bin/python benchmarks/bench_headline.py --only update --only first-success
     .venv/bin/python benchmarks/bench_headline.py --only five-seeds --setting passive-long
     .venv/bin/python benchmarks/bench_headline.py --fp32 --only update --only five-seeds
+    .venv/bin/python benchmarks/bench_headline.py --fp32 --only widths
 
 The sweeps train with bfloat16 autocast, which CPUs with AMX or AVX-512-BF16 run several
 times faster than float32. A CPU without either (AVX2 only, as most laptops) emulates it, an
@@ -55,13 +61,20 @@ ARMS = (LSTM, GPT_1, GPT_1_QK)
 SETTINGS = ("passive-long", *(spec.name for spec in PROTOCOL_STUDY))
 
 
-def ms_per_update(T: int, model: ModelConfig, batch: int, bf16: bool, n: int = 20,
-                  repeats: int = 3) -> float:
-    """Best of ``repeats`` means of ``n`` updates on batches of ``batch`` random episodes."""
+def make_agent(T: int, model: ModelConfig, batch: int, bf16: bool,
+               head: tuple[int, ...] = DDQNConfig.hidden) -> tuple[DDQN, PassiveTMazeVectorEnv]:
+    """A DDQN agent with Q head ``head`` for Passive T-Maze at ``T``, and ``batch`` envs."""
     torch.manual_seed(0)
     envs = PassiveTMazeVectorEnv(batch, T)
-    agent = DDQN(envs.single_observation_space, envs.single_action_space,
-                 model, DDQNConfig(bf16=bf16, batch_size=batch), T)
+    return DDQN(envs.single_observation_space, envs.single_action_space, model,
+                DDQNConfig(bf16=bf16, batch_size=batch, hidden=head), T), envs
+
+
+def ms_per_update(T: int, model: ModelConfig, batch: int, bf16: bool,
+                  head: tuple[int, ...] = DDQNConfig.hidden, n: int = 20,
+                  repeats: int = 3) -> float:
+    """Best of ``repeats`` means of ``n`` updates on batches of ``batch`` random episodes."""
+    agent, envs = make_agent(T, model, batch, bf16, head)
     replay = EpisodicReplay(1_000_000, (2,))
     for e in play(agent, envs, 0, greedy=False):
         replay.add_episode(e["obs"], e["actions"], e["rewards"], e["terminated"])
@@ -74,6 +87,27 @@ def ms_per_update(T: int, model: ModelConfig, batch: int, bf16: bool, n: int = 2
             agent.update(replay.sample(batch, rng))
         best = min(best, (time.perf_counter() - t0) / n * 1000)
     return best
+
+
+def print_widths(bf16: bool, batch: int = 32) -> None:
+    """ms per update of the QK-norm GPT at the paper's widths and at each divided by 2 and 4."""
+    print(f"\nms per update of {GPT_1_QK.label} by width, batch {batch}, "
+          f"{'bf16' if bf16 else 'fp32'}, 1 thread (best of 3 means of 20)")
+    print(f"{'width':<8} {'GPT':>4} {'obs, act':>9} {'Q head':>11} {'trained':>8}"
+          + "".join(f" {f'T = {T}':>8} {'of paper':>9}" for T in TS[1:]))
+    paper: dict[int, float] = {}
+    for divisor in (1, 2, 4):
+        model = dataclasses.replace(GPT_1_QK.model(), hidden_size=128 // divisor,
+                                    obs_embed=64 // divisor, act_embed=64 // divisor)
+        head = tuple(h // divisor for h in DDQNConfig.hidden)
+        params = sum(p.numel() for p in make_agent(TS[1], model, batch, bf16, head)[0].params)
+        row = f"{f'1/{divisor}':<8} {model.hidden_size:>4} " \
+              f"{f'{model.obs_embed}, {model.act_embed}':>9} {str(head):>11} {params:>8}"
+        for T in TS[1:]:
+            ms = ms_per_update(T, model, batch, bf16, head)
+            paper.setdefault(T, ms)
+            row += f" {ms:8.1f} {ms / paper[T]:9.2f}"
+        print(row)
 
 
 def first_success(rows: list[dict[str, str]]) -> tuple[float, float, float] | None:
@@ -138,7 +172,7 @@ def five_seeds(setting: str, bf16: bool, limit_min: float | None, T: int = 100) 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", action="append",
-                        choices=["update", "first-success", "five-seeds"])
+                        choices=["update", "widths", "first-success", "five-seeds"])
     parser.add_argument("--setting", default=SETTINGS[0], choices=SETTINGS,
                         help="the sweep or study setting whose GPT arm the five seeds train")
     parser.add_argument("--fp32", action="store_true",
@@ -147,7 +181,7 @@ def main() -> None:
                         help="five-seeds: stop after this many minutes and report where each "
                              "seed got (default: no limit)")
     args = parser.parse_args()
-    parts = args.only or ["update", "first-success", "five-seeds"]
+    parts = args.only or ["update", "widths", "first-success", "five-seeds"]
     bf16 = not args.fp32
     torch.set_num_threads(1)
     print(f"torch {torch.__version__}, CPU instruction set "
@@ -162,6 +196,8 @@ def main() -> None:
         ours = get_experiment("passive-long").runs("full")[0].config().updates_per_episode
         print(f"updates per episode: paper 0.25 T ({', '.join(f'{T / 4:g}' for T in TS)} at "
               f"T = {', '.join(map(str, TS))}), passive-long {ours:g}")
+    if "widths" in parts:
+        print_widths(bf16)
     if "first-success" in parts:
         for name in ("passive-tmaze", *(spec.name for spec in PROTOCOL_STUDY)):
             print_first_success(get_experiment(name).title, committed_logs(name))

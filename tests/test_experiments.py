@@ -827,3 +827,76 @@ def test_each_ablation_of_active_long_changes_one_agent_setting(name, setting, v
         keys = {*config.agent, *theirs.agent}
         assert {k for k in keys if config.agent.get(k) != theirs.agent.get(k)} == {setting}
         assert dataclasses.replace(config, agent=theirs.agent) == theirs
+
+
+def _gpt_ddqn_parameters(width: int, obs_embed: int, act_embed: int, head: int) -> int:
+    """Trained parameters of a DDQN with a 1-layer GPT on Passive T-Maze (2 observation
+    features, 4 actions), counted layer by layer from the paper's Fig. 9 and Table 3:
+    the two embeddings, the input projection, one block (2 LayerNorms, QKV, output
+    projection, the 4x MLP), the final LayerNorm and the Q head of two hidden layers."""
+    def linear(n_in: int, n_out: int) -> int:
+        return n_in * n_out + n_out
+
+    block = 2 * 2 * width + linear(width, 3 * width) + linear(width, width) \
+        + linear(width, 4 * width) + linear(4 * width, width)
+    return linear(2, obs_embed) + linear(4, act_embed) \
+        + linear(obs_embed + act_embed, width) + block + 2 * width \
+        + linear(width, head) + linear(head, head) + linear(head, 4)
+
+
+def test_the_half_width_ablation_is_passive_long_with_every_width_halved():
+    """Every run of ``passive-long-half`` is the GPT run of ``passive-long`` with its T and
+    seed, its sequence model, embeddings and Q head half as wide and nothing else changed;
+    the networks it builds have the parameters that the widths give (about a quarter)."""
+    base = {(r.arm, r.T, r.seed): r for r in get_experiment("passive-long").runs("full")}
+    runs = get_experiment("passive-long-half").runs("full")
+    assert {r.T for r in runs} == {20, 30, 50, 100, 200} and len(runs) == 25
+    assert len({r.run_id for r in runs} & {r.run_id for r in base.values()}) == 0
+    for run in runs:
+        config, theirs = run.config(), base[(run.arm, run.T, run.seed)].config()
+        assert (config.model.hidden_size, config.model.obs_embed, config.model.act_embed) \
+            == (64, 32, 32)
+        assert config.agent_config().hidden == (128, 128)
+        assert theirs.agent_config().hidden == (256, 256)
+        assert dataclasses.replace(config, model=theirs.model, agent=theirs.agent) == theirs
+    half, full = (sum(p.numel() for p in r.build_agent().params)
+                  for r in (runs[0], base[(runs[0].arm, runs[0].T, runs[0].seed)]))
+    assert half == _gpt_ddqn_parameters(64, 32, 32, 128)
+    assert full == _gpt_ddqn_parameters(128, 64, 64, 256)
+    assert 0.24 < half / full < 0.26
+
+
+def test_cpu_table_compares_float32_runs_on_the_last_sweeps_cpu_kind_alone():
+    """Mean CPU seconds per T over the float32 runs on the last sweep's CPU kind: a bf16 run
+    and a run on another kind of CPU are left out, a T the last sweep lacks is not listed."""
+    from memrl_core.experiments.verdicts import cpu_table
+
+    def run(seed: int, T: int, cpu_s: float, bf16: bool = False, cpu: str = "AVX2"
+            ) -> RunResult:
+        meta = {"config": {"agent": {"lr": 1e-3, **({"bf16": True} if bf16 else {})}},
+                "hardware": {"cpu_capability": cpu}, "cpu_s": cpu_s}
+        return dataclasses.replace(_curve(seed, [0, 1]), T=T, value=T, meta=meta)
+
+    base = ExperimentResults(get_experiment("passive-long"), "full", [
+        run(0, 20, 500.0), run(1, 20, 700.0), run(2, 20, 90.0, bf16=True),
+        run(3, 20, 10.0, cpu="AVX512"), run(0, 200, 6000.0), run(0, 30, 800.0)], {})
+    half = ExperimentResults(get_experiment("passive-long-half"), "full", [
+        run(0, 20, 200.0), run(1, 20, 250.0), run(2, 20, 300.0), run(0, 200, 2000.0)], {})
+    lines = cpu_table([base, half], specs_module.GPT_1_QK).splitlines()
+    assert lines[0] == ("CPU seconds per run of GPT (1 layer, 1 head, QK-norm 3), float32 on "
+                        "a CPU with AVX2 kernels, mean (runs):")
+    assert lines[2].split() == ["20", "600", "(2)", "250", "(3)"]
+    assert lines[3].split() == ["200", "6000", "(1)", "2000", "(1)"]
+    assert len(lines) == 4
+
+
+def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
+    """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
+    (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""
+    from memrl_core.experiments.results import widths
+
+    for name in ("passive-long", "active-long"):
+        assert {widths(r.config()) for r in get_experiment(name).runs("full")} == {""}
+    assert {widths(r.config()) for r in get_experiment("passive-long-half").runs("full")} == {
+        "widths: sequence model 64, observation and action embeddings 32 and 32, Q head "
+        "(128, 128) (the paper's: 128, 64 and 64, (256, 256))"}

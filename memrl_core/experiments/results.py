@@ -25,7 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from memrl_core.agents.common import RLConfig
 from memrl_core.experiments.specs import Arm, ExperimentSpec, get_experiment
+from memrl_core.models import ModelConfig
+from memrl_core.models.history import PAPER_EMBED
 from memrl_core.stats import mean_ci95
 from memrl_core.train import TrainConfig, atomic_write, read_json, same_run
 
@@ -296,6 +299,22 @@ def schedule(config: TrainConfig) -> str:
     return f"{every}, batch of {agent.batch_size} whole episodes, learning rate {agent.lr:g}"
 
 
+def widths(config: TrainConfig) -> str:
+    """The widths of a run's network in words where they differ from the paper's (Tables 2
+    to 4: the sequence model, the observation and action embeddings, the Q head), else
+    ``""``."""
+    m, head = config.model, tuple(config.agent_config().hidden)
+    po, pa = PAPER_EMBED[m.encoder]
+    ours = (m.hidden_size, po if m.obs_embed is None else m.obs_embed,
+            pa if m.act_embed is None else m.act_embed, head)
+    paper = (ModelConfig.hidden_size, po, pa, RLConfig.hidden)
+    if ours == paper:
+        return ""
+    return (f"widths: sequence model {ours[0]}, observation and action embeddings {ours[1]} "
+            f"and {ours[2]}, Q head {ours[3]} (the paper's: {paper[0]}, {po} and {pa}, "
+            f"{paper[3]})")
+
+
 def arithmetic(results: ExperimentResults) -> str:
     """Which runs computed their updates in bfloat16 autocast and which in float32 (as each
     run's saved config says), and on what CPUs the float32 ones trained when the spec asks for
@@ -350,6 +369,7 @@ def describe(results: ExperimentResults) -> str:
         f"{spec.sweep} in {results.grid}, {seeds_text(results)}, "
         f"{b.num_episodes} episodes per run, {schedule(config)}, greedy evaluation of "
         f"{b.eval_episodes} episodes every {b.eval_every} episodes",
+        *filter(None, [widths(config)]),
         f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
         f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min; CPU time {sum(cpus) / 60:.1f} min",
         f"on {hw.get('cpu_count')} shared CPU cores ({hw.get('machine')}), "

@@ -49,7 +49,9 @@ its attention on itself and none on the oracle (``experiments.junction``); a sof
 uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) trains the
 ``T = 100`` and ``200`` runs of ``passive-long`` on to twice the episodes, for the seeds where
 a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablates the
-arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32. :data:`ACTIVE_LONG` and
+arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32, and
+:data:`PASSIVE_LONG_HALF` (``passive-long-half``) the network size: the same GPT with every
+width halved. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -230,13 +232,18 @@ class RunSpec:
     train: Pairs
     source: RunSpec | None = None
     """The run this one continues (:attr:`ExperimentSpec.continues`), else ``None``."""
+    model: Pairs = ()
+    """The sequence-model settings (:class:`~memrl_core.models.ModelConfig` fields) that
+    replace the arm's (:attr:`ExperimentSpec.model`)."""
 
     @property
     def env(self) -> str:
         return dict(self.train)["env"]
 
     def config(self) -> TrainConfig:
-        return TrainConfig(**dict(self.train), model=self.arm.model(), seed=self.seed,
+        return TrainConfig(**dict(self.train),
+                           model=dataclasses.replace(self.arm.model(), **dict(self.model)),
+                           seed=self.seed,
                            device="cpu", threads=1)
 
     def in_float32(self) -> RunSpec:
@@ -280,7 +287,9 @@ class ExperimentSpec:
     """One figure: the task (``env``; ``None`` when the sweep is over tasks), the algorithm,
     the swept variable, the arms, a reference line, and the ``quick``/``full`` budgets.
     ``label`` tags the run ids of a spec whose runs differ from another's with the same
-    names (a study setting, an ablated temperature). ``continues`` names the experiment whose
+    names (a study setting, an ablated temperature). ``model`` holds sequence-model settings
+    (:class:`~memrl_core.models.ModelConfig` fields, e.g. narrower widths) that every arm
+    takes in place of the paper's. ``continues`` names the experiment whose
     runs (same arm, grid value and seed, at the same budget's name) this one's continue to a
     larger ``num_episodes`` (:func:`~memrl_core.train.continue_run`)."""
 
@@ -297,6 +306,7 @@ class ExperimentSpec:
     agent: Pairs = field(default=(("bf16", True),))
     label: str = ""
     continues: str = ""
+    model: Pairs = ()
 
     def __post_init__(self) -> None:
         if self.sweep not in SWEEPS:
@@ -346,7 +356,7 @@ class ExperimentSpec:
                                  f"no run of {arm.key} at {value} with seed {seed}")
             source = of.run(budget, arm, value, seed)
         return RunSpec(self.name, run_id, value, T, arm, seed, budget,
-                       tuple({"env": env, **train}.items()), source)
+                       tuple({"env": env, **train}.items()), source, self.model)
 
     def runs(self, budget: str) -> list[RunSpec]:
         """The table of runs at ``budget``: arms x grid x seeds (those of each grid value),
@@ -364,7 +374,8 @@ def spec_summary(spec: ExperimentSpec, budget: str) -> dict[str, Any]:
     b = spec.budget(budget)
     return {**dataclasses.asdict(b), "train": {v: b.train(v) for v in b.grid},
             "Ts": tuple(spec.run(budget, spec.arms[0], v, b.seeds_at(v)[0]).T for v in b.grid),
-            "runs": len(spec.runs(budget)), "agent": dict(spec.agent)}
+            "runs": len(spec.runs(budget)), "agent": dict(spec.agent),
+            "model": dict(spec.model)}
 
 
 # -- the T-Maze sweeps --------------------------------------------------------------------------
@@ -393,12 +404,12 @@ _GREEDY = "greedy for immediate reward (0.5)"
 
 
 def _tmaze(name: str, title: str, env: str, arms: tuple[Arm, ...], full: Budget,
-           agent: Pairs = PAPER_AGENT, label: str = "") -> ExperimentSpec:
+           agent: Pairs = PAPER_AGENT, label: str = "", model: Pairs = ()) -> ExperimentSpec:
     """A T-Maze sweep over ``T`` with DDQN, the shared ``quick`` budget and the task's
     reference line (0.5 on both mazes)."""
     return ExperimentSpec(name=name, title=title, sweep="T", env=env, algo="ddqn", arms=arms,
                           quick=_QUICK, full=full, agent=agent, label=label, reference=0.5,
-                          reference_label=_MARKOV if env == PASSIVE else _GREEDY)
+                          reference_label=_MARKOV if env == PASSIVE else _GREEDY, model=model)
 
 
 def _study(updates_per_episode: float, batch_size: int, lr: float,
@@ -472,6 +483,18 @@ PASSIVE_LONG_FP32 = _tmaze(
     agent=tuple(without_bf16(dict(_K8_AGENT)).items()), label="k8-fp32")
 """The ablation of bfloat16 autocast in :data:`PASSIVE_LONG`: its GPT at ``T = 20`` in float32,
 the arithmetic of its runs trained on a CPU that emulates bfloat16 (``reproduce --fp32``)."""
+PASSIVE_LONG_HALF = _tmaze(
+    "passive-long-half",
+    "Half the paper's widths: Passive T-Maze at the protocol of passive-long, GPT width 64, "
+    "embeddings 32 and 32, Q head (128, 128)",
+    PASSIVE, (GPT_1_QK,), PASSIVE_LONG.full, agent=_K8_AGENT + (("hidden", (128, 128)),),
+    label="k8-half", model=(("hidden_size", 64), ("obs_embed", 32), ("act_embed", 32)))
+"""The ablation of the network size of :data:`PASSIVE_LONG`: its GPT with every width halved
+(sequence model 128 to 64, observation and action embeddings 64 to 32, Q head (256, 256) to
+(128, 128)), a quarter of the trained parameters, on the same grid. An update costs about a
+third as much (``benchmarks/bench_headline.py --only widths``); the small ``T`` show whether
+the narrower network learns the same, the long ones whether it learns them in fewer
+seconds."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -614,6 +637,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_CAP,
     PASSIVE_LONG_RATIO,
     PASSIVE_LONG_FP32,
+    PASSIVE_LONG_HALF,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
