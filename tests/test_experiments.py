@@ -775,12 +775,13 @@ def test_seeds_text_names_the_seeds_of_each_grid_value_where_they_differ():
 
 def test_arithmetic_names_the_runs_trained_in_float32():
     """Three runs in bf16 and two seeds of one arm and ``T`` in float32 on an AVX2 CPU: the
-    text counts both and names the float32 ones; all in one arithmetic is said in a word."""
+    text counts both and names the float32 ones, and says that such a CPU emulates bfloat16
+    (not so of one with native bfloat16); all in one arithmetic is said in a word."""
     from memrl_core.experiments.results import arithmetic
 
-    def run(seed: int, bf16: bool) -> RunResult:
+    def run(seed: int, bf16: bool, cpu: str = "AVX2") -> RunResult:
         meta = {"config": {"agent": {"lr": 1e-3, **({"bf16": True} if bf16 else {})}},
-                "hardware": {"cpu_capability": "AVX2"}}
+                "hardware": {"cpu_capability": cpu, "native_bf16": cpu != "AVX2"}}
         return dataclasses.replace(_curve(seed, [0, 1]), meta=meta)
 
     spec = get_experiment("passive-long")
@@ -789,6 +790,8 @@ def test_arithmetic_names_the_runs_trained_in_float32():
         "bfloat16 autocast in the updates of 3 runs, float32 in 2 (GPT (1 layer, 1 head, "
         "QK-norm 3) at T = 100, seeds 3, 4), trained on a CPU with AVX2 kernels, which "
         "emulates bfloat16")
+    native = ExperimentResults(spec, "full", [run(0, True), run(1, False, "AVX512")], {})
+    assert arithmetic(native).endswith("seed 1), trained on a CPU with AVX512 kernels")
     assert arithmetic(ExperimentResults(spec, "full", [run(0, True)], {})) == \
         "bfloat16 autocast in the updates of every run"
     assert arithmetic(ExperimentResults(spec, "full", [run(0, False)], {})) == \
@@ -864,30 +867,6 @@ def test_the_half_width_ablation_is_passive_long_with_every_width_halved():
     assert half == _gpt_ddqn_parameters(64, 32, 32, 128)
     assert full == _gpt_ddqn_parameters(128, 64, 64, 256)
     assert 0.24 < half / full < 0.26
-
-
-def test_cpu_table_compares_float32_runs_on_the_last_sweeps_cpu_kind_alone():
-    """Mean CPU seconds per T over the float32 runs on the last sweep's CPU kind: a bf16 run
-    and a run on another kind of CPU are left out, a T the last sweep lacks is not listed."""
-    from memrl_core.experiments.verdicts import cpu_table
-
-    def run(seed: int, T: int, cpu_s: float, bf16: bool = False, cpu: str = "AVX2"
-            ) -> RunResult:
-        meta = {"config": {"agent": {"lr": 1e-3, **({"bf16": True} if bf16 else {})}},
-                "hardware": {"cpu_capability": cpu}, "cpu_s": cpu_s}
-        return dataclasses.replace(_curve(seed, [0, 1]), T=T, value=T, meta=meta)
-
-    base = ExperimentResults(get_experiment("passive-long"), "full", [
-        run(0, 20, 500.0), run(1, 20, 700.0), run(2, 20, 90.0, bf16=True),
-        run(3, 20, 10.0, cpu="AVX512"), run(0, 200, 6000.0), run(0, 30, 800.0)], {})
-    half = ExperimentResults(get_experiment("passive-long-half"), "full", [
-        run(0, 20, 200.0), run(1, 20, 250.0), run(2, 20, 300.0), run(0, 200, 2000.0)], {})
-    lines = cpu_table([base, half], specs_module.GPT_1_QK).splitlines()
-    assert lines[0] == ("CPU seconds per run of GPT (1 layer, 1 head, QK-norm 3), float32 on "
-                        "a CPU with AVX2 kernels, mean (runs):")
-    assert lines[2].split() == ["20", "600", "(2)", "250", "(3)"]
-    assert lines[3].split() == ["200", "6000", "(1)", "2000", "(1)"]
-    assert len(lines) == 4
 
 
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():

@@ -318,7 +318,8 @@ def widths(config: TrainConfig) -> str:
 def arithmetic(results: ExperimentResults) -> str:
     """Which runs computed their updates in bfloat16 autocast and which in float32 (as each
     run's saved config says), and on what CPUs the float32 ones trained when the spec asks for
-    bfloat16 (``reproduce --fp32`` on a CPU that emulates it)."""
+    bfloat16 (``reproduce --fp32``, on a CPU that emulates it where each run's hardware record
+    says so)."""
     fp32 = [r for r in results.runs if not r.meta["config"]["agent"].get("bf16")]
     if not fp32:
         return "bfloat16 autocast in the updates of every run"
@@ -331,9 +332,10 @@ def arithmetic(results: ExperimentResults) -> str:
                       f"{'s' * (len(seeds) > 1)} {', '.join(map(str, sorted(seeds)))}"
                       for (label, value), seeds in groups.items())
     cpus = sorted({r.meta["hardware"].get("cpu_capability", "unrecorded") for r in fp32})
+    emulated = all(r.meta["hardware"].get("native_bf16") is False for r in fp32)
     return (f"bfloat16 autocast in the updates of {len(results.runs) - len(fp32)} runs, "
             f"float32 in {len(fp32)} ({which}), trained on a CPU with {' / '.join(cpus)} "
-            "kernels, which emulates bfloat16")
+            "kernels" + (", which emulates bfloat16" if emulated else ""))
 
 
 def seeds_text(results: ExperimentResults) -> str:

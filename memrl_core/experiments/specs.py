@@ -491,10 +491,10 @@ PASSIVE_LONG_HALF = _tmaze(
     label="k8-half", model=(("hidden_size", 64), ("obs_embed", 32), ("act_embed", 32)))
 """The ablation of the network size of :data:`PASSIVE_LONG`: its GPT with every width halved
 (sequence model 128 to 64, observation and action embeddings 64 to 32, Q head (256, 256) to
-(128, 128)), a quarter of the trained parameters, on the same grid. An update costs about a
-third as much (``benchmarks/bench_headline.py --only widths``); the small ``T`` show whether
-the narrower network learns the same, the long ones whether it learns them in fewer
-seconds."""
+(128, 128)), a quarter of the trained parameters, on the same grid. An update costs a
+fraction as much (``benchmarks/bench_headline.py --only widths`` measures it); the small ``T``
+show whether the narrower network learns the same, the long ones whether it learns them in
+fewer seconds."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "

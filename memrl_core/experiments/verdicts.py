@@ -345,38 +345,6 @@ def milestone_table(results: ExperimentResults, solved: float = 0.95) -> str:
     return "\n".join(lines)
 
 
-def cpu_table(sweeps: Sequence[ExperimentResults], arm: Arm) -> str:
-    """The mean CPU seconds of a run of ``arm`` per ``T`` in each sweep, counting only the
-    runs trained in float32 on the CPU kind (its kernels' instruction set) of the last sweep's
-    runs, so that one kind of arithmetic on one kind of machine is compared; the number of
-    runs behind each mean in brackets, ``-`` where a sweep has none. Only the ``T`` of the last
-    sweep's runs are listed. Runs resumed after a kill count the CPU of their last call alone
-    (``cpu_s``), and so read low."""
-    def fp32_on(results: ExperimentResults, cpu: str | None) -> list[RunResult]:
-        return [r for r in results.runs if r.arm == arm
-                and not r.meta["config"]["agent"].get("bf16")
-                and r.meta["hardware"].get("cpu_capability") == cpu
-                and r.meta.get("cpu_s") is not None]
-
-    last = sweeps[-1]
-    kinds = [r.meta["hardware"].get("cpu_capability") for r in last.runs if r.arm == arm]
-    if not kinds:
-        return f"{last.spec.name}: no runs of {arm.label} yet"
-    cpu = max(set(kinds), key=kinds.count)
-    runs = [fp32_on(res, cpu) for res in sweeps]
-    width = max(12, *(len(res.spec.name) + 2 for res in sweeps))
-    lines = [f"CPU seconds per run of {arm.label}, float32 on a CPU with {cpu} kernels, "
-             "mean (runs):",
-             f"{'T':>5s}" + "".join(f"{res.spec.name:>{width}s}" for res in sweeps)]
-    for T in sorted({r.T for r in runs[-1]}):
-        cells = []
-        for rs in runs:
-            at = [r.meta["cpu_s"] for r in rs if r.T == T]
-            cells.append(f"{np.mean(at):.0f} ({len(at)})" if at else "-")
-        lines.append(f"{T:>5d}" + "".join(f"{c:>{width}s}" for c in cells))
-    return "\n".join(lines)
-
-
 def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
                 solved: float = 0.95, width: int = 76) -> str:
     """Whether the runs of one arm at one ``T`` of Passive T-Maze that end below ``solved``
@@ -602,6 +570,10 @@ CLAIMS: tuple[Claim, ...] = (
         Claim(name, "GPT is ahead of the LSTM on Passive T-Maze",
               "clearly, at T ≥ 500 (Figs. 2 and 3)", Kind.ABOVE, (gpt, LSTM),
               lengths=(500, None)))),
+    Claim("passive-long-half", "GPT keeps solving Passive T-Maze as the memory length grows "
+          "(at half the paper's widths)",
+          "success ≈ 1 at every T up to 1500 (Figs. 2 and 3: T = 50 to 1500)",
+          Kind.AT_LEAST, (GPT_1_QK,), level=0.95, lengths=(None, 1500)),
     *(c for name, gpt2 in (("active-tmaze", GPT_2), ("active-long", GPT_2_QK)) for c in (
         Claim(name, "the LSTM degrades as the credit-assignment length grows",
               "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (LSTM,),
@@ -661,6 +633,7 @@ CLAIMS: tuple[Claim, ...] = (
 
 CHAPTERS: dict[str, str] = {
     "passive-tmaze": "06_passive_tmaze", "passive-long": "06_passive_tmaze",
+    "passive-long-half": "06_passive_tmaze",
     "active-tmaze": "07_active_tmaze", "active-long": "07_active_tmaze",
     "active-long-scaling": "07_active_tmaze",
     "active-scaling": "07_active_tmaze", "visual-match": "08_pixel_tasks",
@@ -668,7 +641,8 @@ CHAPTERS: dict[str, str] = {
 }
 """The chapter (its notebook's name) that runs each experiment and shows its claims."""
 AREAS: dict[str, str] = {
-    "passive-tmaze": "memory", "passive-long": "memory", "visual-match": "memory",
+    "passive-tmaze": "memory", "passive-long": "memory", "passive-long-half": "memory",
+    "visual-match": "memory",
     "active-tmaze": "credit assignment", "active-long": "credit assignment",
     "active-long-scaling": "credit assignment",
     "key-to-door": "credit assignment", "active-scaling": "credit assignment",
