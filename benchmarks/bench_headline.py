@@ -6,15 +6,15 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
   --only update         ms per DDQN update, LSTM, GPT (1 layer) and QK-norm GPT, mazes
                         T = 50, 100 and 200 (51, 101 and 201 inputs a sequence), batch 64
                         and 32, bf16, 1 thread (what one worker of `reproduce` uses)
-  --only first-success  from the logs of committed results: for each run at T = 50 of the
-                        sweeps and of the study (every T of ``passive-long``), the updates,
-                        episodes and seconds of training until its first greedy evaluation
-                        with success 1.0
   --only widths         the network-size lever: ms per update of the QK-norm GPT at
-                        T = 100 and 200, batch 32, bf16, 1 thread, at the paper's widths
-                        (sequence model 128, observation and action embeddings 64, Q head
-                        (256, 256)) and at each divided by 2 and by 4, with the parameters of
-                        each
+                        T = 100 and 200, batch 32, 1 thread, at the paper's widths (sequence
+                        model 128, observation and action embeddings 64, Q head (256, 256))
+                        and at each divided by 2 (``passive-long-half``) and by 4, with the
+                        trained parameters of each
+  --only first-success  from the logs of committed results: for each run at T = 50 of the
+                        sweeps and of the study (every T of ``passive-long`` and of
+                        ``passive-long-half``), the updates, episodes and seconds of training
+                        until its first greedy evaluation with success 1.0
   --only five-seeds     trains the GPT arm of one setting (`--setting NAME`) at T = 100, 5
                         seeds on 2 worker processes, each stopping at its first evaluation with
                         return 1.0 (success 1.0 on all its greedy episodes), or at the end of its
@@ -201,8 +201,8 @@ def main() -> None:
     if "first-success" in parts:
         for name in ("passive-tmaze", *(spec.name for spec in PROTOCOL_STUDY)):
             print_first_success(get_experiment(name).title, committed_logs(name))
-        print_first_success(get_experiment("passive-long").title,
-                            committed_logs("passive-long", None))
+        for name in ("passive-long", "passive-long-half"):
+            print_first_success(get_experiment(name).title, committed_logs(name, None))
     if "five-seeds" in parts:
         if args.limit_min is not None and not args.limit_min > 0:
             parser.error(f"--limit-min must be > 0, got {args.limit_min}")
