@@ -303,16 +303,14 @@ def widths(config: TrainConfig) -> str:
     """The widths of a run's network in words where they differ from the paper's (Tables 2
     to 4: the sequence model, the observation and action embeddings, the Q head), else
     ``""``."""
-    m, head = config.model, tuple(config.agent_config().hidden)
-    po, pa = PAPER_EMBED[m.encoder]
-    ours = (m.hidden_size, po if m.obs_embed is None else m.obs_embed,
-            pa if m.act_embed is None else m.act_embed, head)
-    paper = (ModelConfig.hidden_size, po, pa, RLConfig.hidden)
+    m = config.model
+    ours = (m.hidden_size, *m.vector_embeds(), tuple(config.agent_config().hidden))
+    paper = (ModelConfig.hidden_size, *PAPER_EMBED[m.encoder], RLConfig.hidden)
     if ours == paper:
         return ""
     return (f"widths: sequence model {ours[0]}, observation and action embeddings {ours[1]} "
-            f"and {ours[2]}, Q head {ours[3]} (the paper's: {paper[0]}, {po} and {pa}, "
-            f"{paper[3]})")
+            f"and {ours[2]}, Q head {ours[3]} (the paper's: {paper[0]}, {paper[1]} and "
+            f"{paper[2]}, {paper[3]})")
 
 
 def arithmetic(results: ExperimentResults) -> str:

@@ -374,8 +374,7 @@ def spec_summary(spec: ExperimentSpec, budget: str) -> dict[str, Any]:
     b = spec.budget(budget)
     return {**dataclasses.asdict(b), "train": {v: b.train(v) for v in b.grid},
             "Ts": tuple(spec.run(budget, spec.arms[0], v, b.seeds_at(v)[0]).T for v in b.grid),
-            "runs": len(spec.runs(budget)), "agent": dict(spec.agent),
-            "model": dict(spec.model)}
+            "runs": len(spec.runs(budget)), "agent": dict(spec.agent)}
 
 
 # -- the T-Maze sweeps --------------------------------------------------------------------------

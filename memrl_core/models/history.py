@@ -89,6 +89,13 @@ class ModelConfig:
             raise ValueError(f"bound the attention logits one way: attn_cap={self.attn_cap} or "
                              f"qk_norm={self.qk_norm}, not both")
 
+    def vector_embeds(self) -> tuple[int, int]:
+        """The (observation, action) embedding sizes for vector observations: those set here,
+        else the paper's for the encoder (:data:`PAPER_EMBED`)."""
+        po, pa = PAPER_EMBED[self.encoder]
+        return (po if self.obs_embed is None else self.obs_embed,
+                pa if self.act_embed is None else self.act_embed)
+
 
 def action_dim(action_space: gym.Space) -> int:
     """Width of an action's input feature: ``n`` (one-hot) for ``Discrete(n)``, else its size."""
@@ -129,9 +136,7 @@ class HistoryEncoder(nn.Module):
                                  if embed_a else None)
             width = embed_o + embed_a
         else:
-            po, pa = PAPER_EMBED[cfg.encoder]
-            embed_o = po if cfg.obs_embed is None else cfg.obs_embed
-            embed_a = pa if cfg.act_embed is None else cfg.act_embed
+            embed_o, embed_a = cfg.vector_embeds()
             self.obs_embedder = VectorEmbedder(math.prod(obs_shape), self.action_dim, embed_o,
                                                embed_a)
             self.act_embedder = None
