@@ -51,7 +51,8 @@ uniform attention. :data:`PASSIVE_LONG_CONTINUED` (``passive-long-continued``) t
 a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablates the
 arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32, and
 :data:`PASSIVE_LONG_HALF` (``passive-long-half``) the network size: the same GPT with every
-width halved. :data:`ACTIVE_LONG` and
+width halved; :data:`PASSIVE_LONG_HALF_LR` (``passive-long-half-lr``) runs the latter at the
+paper's learning rate at ``T = 100`` and ``200``. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -494,6 +495,18 @@ PASSIVE_LONG_HALF = _tmaze(
 fraction as much (``benchmarks/bench_headline.py --only widths`` measures it); the small ``T``
 show whether the narrower network learns the same, the long ones whether it learns them in
 fewer seconds."""
+PASSIVE_LONG_HALF_LR = _tmaze(
+    "passive-long-half-lr",
+    "The paper's learning rate at half widths: Passive T-Maze at T = 100 and 200, the GPT of "
+    "passive-long-half, learning rate 3e-4",
+    PASSIVE, (GPT_1_QK,), _k8((100, 200)),
+    agent=tuple({**dict(PASSIVE_LONG_HALF.agent), "lr": 3e-4}.items()), label="k8-half-lr3e-4",
+    model=PASSIVE_LONG_HALF.model)
+"""The ablation of the learning rate of :data:`PASSIVE_LONG_HALF` at its two longest ``T``,
+where a step's penalty, ``1/(T-1)``, is the only signal that tells the corridor's right
+action from the others before the junction is reached: the same GPT, episodes and updates at
+the paper's learning rate 3e-4 instead of 1e-3, whose smaller steps leave less noise in the
+value estimates to hide that signal."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -637,6 +650,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_RATIO,
     PASSIVE_LONG_FP32,
     PASSIVE_LONG_HALF,
+    PASSIVE_LONG_HALF_LR,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
