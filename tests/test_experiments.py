@@ -869,6 +869,20 @@ def test_the_half_width_ablation_is_passive_long_with_every_width_halved():
     assert 0.24 < half / full < 0.26
 
 
+def test_the_half_width_learning_rate_ablation_changes_only_the_learning_rate():
+    """Every run of ``passive-long-half-lr`` is the run of ``passive-long-half`` with its T and
+    seed at the paper's learning rate 3e-4 (Table 4) instead of 1e-3, at T = 100 and 200 only,
+    under its own ids."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
+    runs = get_experiment("passive-long-half-lr").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == [(T, s) for T in (100, 200) for s in range(5)]
+    assert len({r.run_id for r in runs} & {r.run_id for r in base.values()}) == 0
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert config.agent_config().lr == 3e-4 and theirs.agent_config().lr == 1e-3
+        assert dataclasses.replace(config, agent=theirs.agent) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""

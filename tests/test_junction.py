@@ -1,6 +1,7 @@
 """The junction probe: the optimal histories it plays, and the attention maps it reads."""
 
 import dataclasses
+import json
 
 import gymnasium as gym
 import numpy as np
@@ -8,6 +9,7 @@ import pytest
 import torch
 
 import memrl_core.envs  # noqa: F401  (registers the T-Mazes)
+from memrl_core.envs import tmaze
 from memrl_core.envs.tmaze import DOWN, LEFT, RIGHT, UP, ActiveTMazeVectorEnv
 from memrl_core.envs.tmaze_policies import MarkovianPolicy
 from memrl_core.experiments import get_experiment
@@ -16,12 +18,15 @@ from memrl_core.experiments.junction import (
     credit_text,
     first_step_rows,
     first_step_text,
+    junction_outcome,
     junction_readout,
     optimal_history,
+    outcome_text,
     relearn,
+    turn_explorations,
 )
 from memrl_core.experiments.results import ExperimentResults, RunResult
-from memrl_core.experiments.specs import GPT_2_QK, LSTM
+from memrl_core.experiments.specs import GPT_1_QK, GPT_2_QK, LSTM
 from memrl_core.models import ModelConfig
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.train import TrainConfig, make_agent, play
@@ -294,3 +299,96 @@ def test_the_guess_beside_the_bound_is_the_discounted_return_of_the_memoryless_w
     runs = [RunResult(f"lstm-{T}-0", LSTM, T, T, 0, {}, meta)]
     rows = first_step_rows(ExperimentResults(get_experiment("active-long"), "full", runs, {}))
     assert rows[0]["guess"] == pytest.approx(np.mean(per_goal), rel=1e-12)
+
+
+def _readout(up: int, down: int, leaves: tuple[int | None, int | None] = (None, None)) -> dict:
+    return {"up": {"turn": up, "leaves": leaves[0]}, "down": {"turn": down, "leaves": leaves[1]}}
+
+
+@pytest.mark.parametrize(("up", "down", "leaves", "outcome"), [
+    (UP, DOWN, (None, None), "remembers"),
+    (UP, RIGHT, (None, None), "one goal"),  # the down goal's turn not found
+    (LEFT, DOWN, (None, None), "one goal"),
+    (UP, UP, (None, None), "guesses"),
+    (DOWN, DOWN, (None, None), "guesses"),
+    (RIGHT, RIGHT, (None, None), "stops"),
+    (RIGHT, LEFT, (None, None), "stops"),
+    (DOWN, UP, (None, None), "other"),  # turns away from each goal: success 0
+    (RIGHT, UP, (None, None), "other"),
+    (UP, DOWN, (None, 12), "leaves the walk"),  # J is off the greedy path for one goal
+])
+def test_junction_outcome_names_what_each_pair_of_turns_does(up, down, leaves, outcome):
+    """Turning up reaches G1 and down G2 (Example 1); a pair of turns that ends on both goals
+    remembers, on one goal only with differing turns carries the goal, on either goal with
+    the same turn guesses; left and right at J end on no goal."""
+    assert junction_outcome(_readout(up, down, leaves)) == outcome
+
+
+def test_turn_explorations_match_epsilon_greedy_walks_in_the_maze():
+    """Simulated: a greedy policy that steps right everywhere (so it walks the corridor and
+    stays at J), under the epsilon schedule of the config round by round, in the real maze. An
+    episode ends on the goal exactly when exploration drew the goal's turn at J, so the number
+    of successes is twice the expected explorations of one turn with one goal."""
+    T, n, rounds = 5, 4000, 10
+    config = TrainConfig(env=PASSIVE, T=T, num_episodes=n * rounds, num_envs=n,
+                         agent={"epsilon_end": 0.3, "epsilon_fraction": 0.5})
+    envs, rng = tmaze.PassiveTMazeVectorEnv(n, T=T), np.random.default_rng(0)
+    successes = 0
+    for r in range(rounds):
+        eps = 1.0 + (0.3 - 1.0) * min(1.0, (r / rounds) / 0.5)
+        envs.reset(seed=r * n)
+        for _ in range(T):
+            explore = rng.random(n) < eps
+            actions = np.where(explore, rng.integers(0, 4, n), RIGHT)
+            _, reward, terminated, _, _ = envs.step(actions)
+        assert terminated.all()
+        successes += int((reward == 1.0).sum())
+    expected = 2 * turn_explorations(config)
+    assert 300 < expected < 2000
+    assert abs(successes - expected) < 5 * np.sqrt(expected)
+
+
+def test_turn_explorations_fall_as_one_over_T_at_the_papers_final_epsilon():
+    """With epsilon at 1/T from the first episode, each episode explores a given turn with a
+    given goal with probability (1 - 3 / (4T))^(T - 1) / (8T), which tends to e^(-3/4) / (8T)."""
+    for T in (50, 200):
+        config = TrainConfig(env=PASSIVE, T=T, num_episodes=1000, num_envs=10,
+                             agent={"epsilon_fraction": 0.0})
+        per_episode = turn_explorations(config) / 1000
+        assert per_episode == pytest.approx((1 - 0.75 / T) ** (T - 1) / (8 * T), rel=1e-12)
+        assert per_episode * 8 * T == pytest.approx(np.exp(-0.75), rel=0.01)
+    with pytest.raises(ValueError, match="Passive T-Maze"):
+        turn_explorations(TrainConfig(env=ACTIVE, T=10, num_episodes=100))
+
+
+def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving_do():
+    """Hand-made readouts at T = 200 of a half-width sweep: GPT runs that remember, carry the
+    goal for one goal (attention 0.3 on the oracle: 60 times a uniform row's 1/200), stop and
+    guess, and one that leaves the walk; a run at T = 30 is not counted."""
+    spec = get_experiment("passive-long-half")
+    configs = {(r.arm, r.T): r.config() for r in spec.runs("full")}
+
+    def run(arm, T, seed, up, down, success, leaves=(None, None), oracle=0.01):
+        j = _readout(up, down, leaves)
+        for g in j:
+            j[g] |= {"attn_oracle": [oracle], "q": [0.01, -0.03 * seed, 0.02, 0.0]}
+        meta = {"config": json.loads(json.dumps(dataclasses.asdict(configs[(arm, T)]))),
+                "final_success": success, "junction": j}
+        return RunResult(f"r-{arm.key}-{T}-{seed}", arm, T, T, seed, {}, meta)
+
+    runs = [run(GPT_1_QK, 200, 0, UP, DOWN, 1.0), run(GPT_1_QK, 200, 1, UP, RIGHT, 0.5,
+                                                         oracle=0.3),
+            run(GPT_1_QK, 200, 2, RIGHT, RIGHT, 0.0), run(GPT_1_QK, 200, 3, DOWN, DOWN, 0.5),
+            run(GPT_1_QK, 200, 4, UP, DOWN, 0.0, leaves=(1, None)),
+            run(GPT_1_QK, 30, 0, RIGHT, RIGHT, 0.0)]
+    text = outcome_text([ExperimentResults(spec, "full", runs, {})])
+    table, words = text.split("\n\n")
+    row = table.splitlines()[1].split()
+    assert row[:2] == ["passive-long-half", "200"] and row[2:8] == ["1", "1", "1", "1", "1", "0"]
+    explored = turn_explorations(configs[(GPT_1_QK, 200)])
+    assert float(row[8]) == pytest.approx(explored, abs=0.005)
+    assert len(table.splitlines()) == 2  # T = 30 lies below min_T
+    assert words.replace("\n", " ") == (
+        "Of the 4 runs below 0.95 here, 3 walk the corridor to the junction; of those, 1 stop "
+        "there (no value at their junction is further than 0.06 from 0), 1 guess and 1 turn "
+        "by the goal for one goal only, with 60 times a uniform row's attention on the oracle.")

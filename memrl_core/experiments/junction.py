@@ -28,6 +28,7 @@ there and beside what the best memoryless policy earns.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from copy import deepcopy
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ import numpy as np
 import torch
 
 from memrl_core.agents.common import SequenceAgent, autocast
+from memrl_core.agents.ddqn import epsilon_schedule
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
 from memrl_core.experiments.results import ExperimentResults, RunResult, travel_episodes
@@ -399,3 +401,103 @@ def walk_text(results: ExperimentResults) -> str:
             "early." if early else "No run that remembers the goal at the junction leaves the "
             "walk before it.")
     return "\n".join(lines) + "\n\n" + wrap(text, indent="")
+
+
+# -- what a walk does at the junction ----------------------------------------------------------
+
+OUTCOMES = ("remembers", "one goal", "guesses", "stops", "leaves the walk", "other")
+"""What a Passive T-Maze run's greedy policy does with the goal (:func:`junction_outcome`)."""
+
+
+def junction_outcome(readout: dict[str, Any]) -> str:
+    """One of :data:`OUTCOMES` for a :func:`junction_readout` of Passive T-Maze: ``leaves the
+    walk`` if, for some goal, the greedy policy leaves the optimal walk before ``J`` (the
+    readout at ``J`` is then off its path); else, by its turns at ``J`` for the two goals:
+    ``remembers`` (each towards its goal), ``one goal`` (towards one goal, and not towards the
+    other: the turns differ, so the goal reached ``J``), ``guesses`` (the same turn, up or down,
+    for both: the best memoryless policy), ``stops`` (neither turns: it stays at ``J`` or steps
+    back, and ends on no goal), ``other`` (any other pair)."""
+    if any(readout[g].get("leaves") is not None for g in GOALS):
+        return "leaves the walk"
+    towards = {"up": UP, "down": DOWN}
+    turns = {g: readout[g]["turn"] for g in GOALS}
+    hits = sum(turns[g] == towards[g] for g in GOALS)
+    if hits == 2:
+        return "remembers"
+    if hits == 1 and turns["up"] != turns["down"]:
+        return "one goal"
+    if all(t in (UP, DOWN) for t in turns.values()) and turns["up"] == turns["down"]:
+        return "guesses"
+    if all(t not in (UP, DOWN) for t in turns.values()):
+        return "stops"
+    return "other"
+
+
+def turn_explorations(config: TrainConfig) -> float:
+    """The expected number of the training episodes of the Passive T-Maze run ``config`` in
+    which exploration alone takes one given turn at ``J`` with one given goal, if the greedy
+    policy walked the corridor from the first episode and turned elsewhere.
+
+    An epsilon-greedy step keeps the greedy action ``right`` unless it explores (probability
+    ``epsilon``) and draws one of the 3 other actions of 4, so the walk reaches ``J`` with
+    probability ``(1 - 3 epsilon / 4)^(T - 1)``; there it draws the given turn with
+    probability ``epsilon / 4``, and the episode shows the given goal with probability 1/2.
+    Epsilon is the agent's schedule at the start of each round of ``num_envs`` episodes. The
+    count is of epsilon's random actions only: a greedy policy whose values at ``J`` lie close
+    together also tries other turns as its estimates move."""
+    if config.env != "memrl/PassiveTMaze-v0" or not config.num_episodes:
+        raise ValueError("config must be a Passive T-Maze run with a num_episodes budget, got "
+                         f"env={config.env!r}, num_episodes={config.num_episodes}")
+    agent, T, n = config.agent_config(), config.T, config.num_envs
+    end = 1.0 / T if agent.epsilon_end is None else agent.epsilon_end
+    total = 0.0
+    for start in range(0, config.num_episodes, n):
+        eps = epsilon_schedule(start / config.num_episodes, agent.epsilon_start, end,
+                               agent.epsilon_fraction)
+        episodes = min(n, config.num_episodes - start)
+        total += episodes * 0.5 * (1 - 0.75 * eps) ** (T - 1) * eps / 4
+    return total
+
+
+def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
+    """Per sweep and ``T >= min_T``, the GPT runs of ``sweeps`` with a junction readout counted
+    by :func:`junction_outcome`, and the expected :func:`turn_explorations` of their protocol;
+    then, for the runs below a final success of 0.95 that walk to ``J``, how many stop there
+    (with the largest size of their Q-values at ``J``), guess, and carry the goal there (they
+    turn by it, for one goal), and how much of the junction step's attention those put on the
+    oracle, against the ``1/T`` of a uniform row."""
+    short = {"remembers": "rem", "one goal": "one", "guesses": "guess", "stops": "stop",
+             "leaves the walk": "leave", "other": "other"}
+    lines = [f"{'':24s} {'T':>4s} " + " ".join(f"{short[o]:>5s}" for o in OUTCOMES)
+             + f" {'explored':>8s}"]
+    low: list[tuple[RunResult, str]] = []
+    for res in sweeps:
+        for T in (T for T in res.Ts if T >= min_T):
+            runs = [r for r in res.runs if r.T == T and r.arm.encoder == "gpt"
+                    and r.meta.get("junction")]
+            if not runs:
+                continue
+            kinds = [junction_outcome(r.meta["junction"]) for r in runs]
+            low += [(r, k) for r, k in zip(runs, kinds, strict=True)
+                    if r.meta["final_success"] < 0.95]
+            explored = turn_explorations(TrainConfig.from_json(runs[0].meta["config"]))
+            lines.append(f"{res.spec.name:24s} {T:4d} "
+                         + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
+                         + f" {explored:8.2f}")
+    walked = [(r, k) for r, k in low if k not in ("leaves the walk", "other")]
+    carry = [r for r, k in walked if k == "one goal"]
+    stop = [r for r, k in walked if k == "stops"]
+    text = (f"Of the {_count(len(low), 'run', 'runs')} below 0.95 here, "
+            f"{_count(len(walked), 'walks', 'walk')} the corridor to the junction; of those, "
+            f"{len(stop)} stop there")
+    if stop:
+        q = max(abs(v) for r in stop for g in GOALS for v in r.meta["junction"][g]["q"])
+        text += f" (no value at their junction is further than {q:.2f} from 0)"
+    text += (f", {len([k for _, k in walked if k == 'guesses'])} guess and "
+             f"{len(carry)} turn by the goal for one goal only")
+    if carry:
+        weights = [max(r.meta["junction"][g]["attn_oracle"][0] for g in GOALS) * r.T
+                   for r in carry]
+        text += (f", with {_span([round(w) for w in weights]).replace('-', ' to ')} times a "
+                 "uniform row's attention on the oracle")
+    return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")

@@ -570,10 +570,12 @@ CLAIMS: tuple[Claim, ...] = (
         Claim(name, "GPT is ahead of the LSTM on Passive T-Maze",
               "clearly, at T ≥ 500 (Figs. 2 and 3)", Kind.ABOVE, (gpt, LSTM),
               lengths=(500, None)))),
-    Claim("passive-long-half", "GPT keeps solving Passive T-Maze as the memory length grows "
-          "(at half the paper's widths)",
-          "success ≈ 1 at every T up to 1500 (Figs. 2 and 3: T = 50 to 1500)",
-          Kind.AT_LEAST, (GPT_1_QK,), level=0.95, lengths=(None, 1500)),
+    *(Claim(name, "GPT keeps solving Passive T-Maze as the memory length grows "
+            f"(at half the paper's widths{also})",
+            "success ≈ 1 at every T up to 1500 (Figs. 2 and 3: T = 50 to 1500)",
+            Kind.AT_LEAST, (GPT_1_QK,), level=0.95, lengths=(None, 1500))
+      for name, also in (("passive-long-half", ""),
+                         ("passive-long-half-lr", " and its learning rate 3e-4"))),
     *(c for name, gpt2 in (("active-tmaze", GPT_2), ("active-long", GPT_2_QK)) for c in (
         Claim(name, "the LSTM degrades as the credit-assignment length grows",
               "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (LSTM,),
@@ -633,7 +635,7 @@ CLAIMS: tuple[Claim, ...] = (
 
 CHAPTERS: dict[str, str] = {
     "passive-tmaze": "06_passive_tmaze", "passive-long": "06_passive_tmaze",
-    "passive-long-half": "06_passive_tmaze",
+    "passive-long-half": "06_passive_tmaze", "passive-long-half-lr": "06_passive_tmaze",
     "active-tmaze": "07_active_tmaze", "active-long": "07_active_tmaze",
     "active-long-scaling": "07_active_tmaze",
     "active-scaling": "07_active_tmaze", "visual-match": "08_pixel_tasks",
@@ -642,6 +644,7 @@ CHAPTERS: dict[str, str] = {
 """The chapter (its notebook's name) that runs each experiment and shows its claims."""
 AREAS: dict[str, str] = {
     "passive-tmaze": "memory", "passive-long": "memory", "passive-long-half": "memory",
+    "passive-long-half-lr": "memory",
     "visual-match": "memory",
     "active-tmaze": "credit assignment", "active-long": "credit assignment",
     "active-long-scaling": "credit assignment",
@@ -699,7 +702,8 @@ def scale_of(experiment: str, results: ExperimentResults | None) -> str:
         planned = f"{grid}; {len(spec.arms)} arms × {len(b.seeds)} seeds"
     else:
         axis = "phase 2" if spec.sweep == "phase2_len" else spec.sweep
-        planned = (f"{axis} ∈ {_words(b.grid)} × {len(spec.arms)} arms × {len(b.seeds)} seeds, "
+        arms = f"{len(spec.arms)} arm{'s' * (len(spec.arms) > 1)}"
+        planned = (f"{axis} ∈ {_words(b.grid)} × {arms} × {len(b.seeds)} seeds, "
                    f"{b.num_episodes} episodes per run")
     return f"{planned}; {runs} of {len(spec.runs('full'))} runs in results/"
 
