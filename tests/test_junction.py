@@ -362,21 +362,22 @@ def test_turn_explorations_fall_as_one_over_T_at_the_papers_final_epsilon():
 
 
 def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving_do():
-    """Hand-made readouts at T = 200 of a half-width sweep: GPT runs that remember, carry the
-    goal for one goal (attention 0.3 on the oracle: 60 times a uniform row's 1/200), stop and
-    guess, and one that leaves the walk; a run at T = 30 is not counted."""
+    """Hand-made readouts at T = 200 of a half-width sweep: GPT runs that remember (below 0.95
+    all the same), carry the goal for one goal (attention 0.3 on the oracle: 60 times a uniform
+    row's 1/200), stop and guess, and one that leaves the walk; a run at T = 30 is not
+    counted."""
     spec = get_experiment("passive-long-half")
-    configs = {(r.arm, r.T): r.config() for r in spec.runs("full")}
 
-    def run(arm, T, seed, up, down, success, leaves=(None, None), oracle=0.01):
+    def run(arm, T, seed, up, down, success, leaves=(None, None), oracle=0.01, spec=spec):
         j = _readout(up, down, leaves)
         for g in j:
             j[g] |= {"attn_oracle": [oracle], "q": [0.01, -0.03 * seed, 0.02, 0.0]}
-        meta = {"config": json.loads(json.dumps(dataclasses.asdict(configs[(arm, T)]))),
+        config = spec.run("full", arm, T, 0).config()
+        meta = {"config": json.loads(json.dumps(dataclasses.asdict(config))),
                 "final_success": success, "junction": j}
         return RunResult(f"r-{arm.key}-{T}-{seed}", arm, T, T, seed, {}, meta)
 
-    runs = [run(GPT_1_QK, 200, 0, UP, DOWN, 1.0), run(GPT_1_QK, 200, 1, UP, RIGHT, 0.5,
+    runs = [run(GPT_1_QK, 200, 0, UP, DOWN, 0.9), run(GPT_1_QK, 200, 1, UP, RIGHT, 0.5,
                                                          oracle=0.3),
             run(GPT_1_QK, 200, 2, RIGHT, RIGHT, 0.0), run(GPT_1_QK, 200, 3, DOWN, DOWN, 0.5),
             run(GPT_1_QK, 200, 4, UP, DOWN, 0.0, leaves=(1, None)),
@@ -385,10 +386,17 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
     table, words = text.split("\n\n")
     row = table.splitlines()[1].split()
     assert row[:2] == ["passive-long-half", "200"] and row[2:8] == ["1", "1", "1", "1", "1", "0"]
-    explored = turn_explorations(configs[(GPT_1_QK, 200)])
+    explored = turn_explorations(spec.run("full", GPT_1_QK, 200, 0).config())
     assert float(row[8]) == pytest.approx(explored, abs=0.005)
     assert len(table.splitlines()) == 2  # T = 30 lies below min_T
     assert words.replace("\n", " ") == (
-        "Of the 4 runs below 0.95 here, 3 walk the corridor to the junction; of those, 1 stop "
-        "there (no value at their junction is further than 0.06 from 0), 1 guess and 1 turn "
-        "by the goal for one goal only, with 60 times a uniform row's attention on the oracle.")
+        "Of the 5 runs below 0.95 here, 4 walk the corridor to the junction; of those, 1 stop "
+        "there (no value at their junction is further than 0.06 from 0), 1 guess, 1 remember "
+        "the goal at their end (their final success averages earlier evaluations too) and 1 "
+        "turn by the goal for one goal only, with 60 times a uniform row's attention on the "
+        "oracle.")
+    # a sweep that continues another: its epsilon schedule began in the source
+    cont = get_experiment("passive-long-continued")
+    guess = run(GPT_1_QK, 200, 0, UP, UP, 0.5, spec=cont)
+    table = outcome_text([ExperimentResults(cont, "full", [guess], {})]).split("\n\n")[0]
+    assert table.splitlines()[1].split()[-1] == "-"

@@ -461,7 +461,8 @@ def turn_explorations(config: TrainConfig) -> float:
 
 def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
     """Per sweep and ``T >= min_T``, the GPT runs of ``sweeps`` with a junction readout counted
-    by :func:`junction_outcome`, and the expected :func:`turn_explorations` of their protocol;
+    by :func:`junction_outcome`, and the expected :func:`turn_explorations` of their protocol
+    (``-`` for a sweep that continues another, whose schedule began in its source);
     then, for the runs below a final success of 0.95 that walk to ``J``, how many stop there
     (with the largest size of their Q-values at ``J``), guess, and carry the goal there (they
     turn by it, for one goal), and how much of the junction step's attention those put on the
@@ -480,24 +481,29 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
             kinds = [junction_outcome(r.meta["junction"]) for r in runs]
             low += [(r, k) for r, k in zip(runs, kinds, strict=True)
                     if r.meta["final_success"] < 0.95]
-            explored = turn_explorations(TrainConfig.from_json(runs[0].meta["config"]))
+            explored = ("-" if res.spec.continues else  # its schedule began in the source
+                        f"{turn_explorations(TrainConfig.from_json(runs[0].meta['config'])):.2f}")
             lines.append(f"{res.spec.name:24s} {T:4d} "
                          + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
-                         + f" {explored:8.2f}")
+                         + f" {explored:>8s}")
     walked = [(r, k) for r, k in low if k not in ("leaves the walk", "other")]
     carry = [r for r, k in walked if k == "one goal"]
     stop = [r for r, k in walked if k == "stops"]
-    text = (f"Of the {_count(len(low), 'run', 'runs')} below 0.95 here, "
-            f"{_count(len(walked), 'walks', 'walk')} the corridor to the junction; of those, "
-            f"{len(stop)} stop there")
+    parts = [f"{len(stop)} stop there"]
     if stop:
         q = max(abs(v) for r in stop for g in GOALS for v in r.meta["junction"][g]["q"])
-        text += f" (no value at their junction is further than {q:.2f} from 0)"
-    text += (f", {len([k for _, k in walked if k == 'guesses'])} guess and "
-             f"{len(carry)} turn by the goal for one goal only")
+        parts[0] += f" (no value at their junction is further than {q:.2f} from 0)"
+    parts.append(f"{len([k for _, k in walked if k == 'guesses'])} guess")
+    if kept := [k for _, k in walked if k == "remembers"]:
+        parts.append(f"{len(kept)} remember the goal at their end (their final success "
+                     "averages earlier evaluations too)")
+    parts.append(f"{len(carry)} turn by the goal for one goal only")
     if carry:
         weights = [max(r.meta["junction"][g]["attn_oracle"][0] for g in GOALS) * r.T
                    for r in carry]
-        text += (f", with {_span([round(w) for w in weights]).replace('-', ' to ')} times a "
-                 "uniform row's attention on the oracle")
+        parts[-1] += (f", with {_span([round(w) for w in weights]).replace('-', ' to ')} "
+                      "times a uniform row's attention on the oracle")
+    text = (f"Of the {_count(len(low), 'run', 'runs')} below 0.95 here, "
+            f"{_count(len(walked), 'walks', 'walk')} the corridor to the junction; of those, "
+            + ", ".join(parts[:-1]) + " and " + parts[-1])
     return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
