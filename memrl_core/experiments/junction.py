@@ -24,6 +24,11 @@ row: a soft cap ``c tanh(s / c)`` passes no gradient where they all lie far belo
 :func:`junction_rows` collects the readouts that ``reproduce`` stored in ``runs.json``;
 :func:`first_step_rows` sets the first step's Q-values beside the most any policy earns from
 there and beside what the best memoryless policy earns.
+
+On the Passive T-Maze a walk that reaches ``J`` can still end on no goal: :func:`junction_outcome`
+names what the greedy policy does there for the two goals, and :func:`turn_explorations`
+counts the training episodes in which epsilon alone would try a given turn with a given goal
+(:func:`outcome_text` sets the two side by side).
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ from memrl_core.agents.ddqn import epsilon_schedule
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
 from memrl_core.experiments.results import ExperimentResults, RunResult, travel_episodes
-from memrl_core.experiments.specs import ACTIVE
+from memrl_core.experiments.specs import ACTIVE, PASSIVE
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
@@ -445,7 +450,7 @@ def turn_explorations(config: TrainConfig) -> float:
     Epsilon is the agent's schedule at the start of each round of ``num_envs`` episodes. The
     count is of epsilon's random actions only: a greedy policy whose values at ``J`` lie close
     together also tries other turns as its estimates move."""
-    if config.env != "memrl/PassiveTMaze-v0" or not config.num_episodes:
+    if config.env != PASSIVE or not config.num_episodes:
         raise ValueError("config must be a Passive T-Maze run with a num_episodes budget, got "
                          f"env={config.env!r}, num_episodes={config.num_episodes}")
     agent, T, n = config.agent_config(), config.T, config.num_envs

@@ -502,11 +502,12 @@ PASSIVE_LONG_HALF_LR = _tmaze(
     PASSIVE, (GPT_1_QK,), _k8((100, 200)),
     agent=tuple({**dict(PASSIVE_LONG_HALF.agent), "lr": 3e-4}.items()), label="k8-half-lr3e-4",
     model=PASSIVE_LONG_HALF.model)
-"""The ablation of the learning rate of :data:`PASSIVE_LONG_HALF` at its two longest ``T``,
-where a step's penalty, ``1/(T-1)``, is the only signal that tells the corridor's right
-action from the others before the junction is reached: the same GPT, episodes and updates at
-the paper's learning rate 3e-4 instead of 1e-3, whose smaller steps leave less noise in the
-value estimates to hide that signal."""
+"""The ablation of the learning rate of :data:`PASSIVE_LONG_HALF` at its two longest ``T``:
+the same GPT, episodes and updates at the paper's learning rate 3e-4 instead of 1e-3. Before
+the junction is reached, a step's penalty, ``1/(T-1)``, is the only signal that tells the
+corridor's right action from the others; a smaller step leaves less noise in the value
+estimates against it, and also learns the walk more slowly (chapter 06 shows which
+mattered)."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
