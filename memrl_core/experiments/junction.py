@@ -33,6 +33,7 @@ counts the training episodes in which epsilon alone would try a given turn with 
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from copy import deepcopy
 from pathlib import Path
@@ -492,16 +493,17 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
                          + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
                          + f" {explored:>8s}")
     walked = [(r, k) for r, k in low if k not in ("leaves the walk", "other")]
+    counts = Counter(k for _, k in walked)
     carry = [r for r, k in walked if k == "one goal"]
     stop = [r for r, k in walked if k == "stops"]
     parts = [f"{len(stop)} stop there"]
     if stop:
         q = max(abs(v) for r in stop for g in GOALS for v in r.meta["junction"][g]["q"])
         parts[0] += f" (no value at their junction is further than {q:.2f} from 0)"
-    parts.append(f"{len([k for _, k in walked if k == 'guesses'])} guess")
-    if kept := [k for _, k in walked if k == "remembers"]:
-        parts.append(f"{len(kept)} remember the goal at their end (their final success "
-                     "averages earlier evaluations too)")
+    parts.append(f"{counts['guesses']} guess")
+    if counts["remembers"]:
+        parts.append(f"{counts['remembers']} remember the goal at their end (their final "
+                     "success averages earlier evaluations too)")
     parts.append(f"{len(carry)} turn by the goal for one goal only")
     if carry:
         weights = [max(r.meta["junction"][g]["attn_oracle"][0] for g in GOALS) * r.T
