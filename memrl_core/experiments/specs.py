@@ -508,6 +508,21 @@ the junction is reached, a step's penalty, ``1/(T-1)``, is the only signal that 
 corridor's right action from the others; a smaller step leaves less noise in the value
 estimates against it, and also learns the walk more slowly (chapter 06 shows which
 mattered)."""
+PASSIVE_LONG_HALF_CONTINUED = dataclasses.replace(
+    _tmaze("passive-long-half-continued",
+           "Passive T-Maze at T = 100 and 200 at half widths: the runs of passive-long-half "
+           "that ended below 0.95, continued from 2000 to 4000 episodes",
+           PASSIVE, (GPT_1_QK,),
+           dataclasses.replace(_k8((100, 200)), num_episodes=4000,
+                               per_value=((100, (("seeds", (3,)),)),)),
+           agent=PASSIVE_LONG_HALF.agent, label="k8-half-cont", model=PASSIVE_LONG_HALF.model),
+    quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long-half")
+"""The budget test of :data:`PASSIVE_LONG_HALF`, the cheapest network that solved ``T = 100``:
+its runs at ``T = 100`` and ``200`` that ended below a final success of 0.95 (seed 3 at
+``T = 100``, every seed at ``T = 200``), trained on at the same protocol, epsilon staying at
+``1/T``, to twice the episodes. Twice the episodes at ``T = 200`` give epsilon about as many
+chances to take each turn at the junction (:func:`~.junction.turn_explorations`) as the
+source's 2000 episodes gave at ``T = 100``."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -652,6 +667,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_FP32,
     PASSIVE_LONG_HALF,
     PASSIVE_LONG_HALF_LR,
+    PASSIVE_LONG_HALF_CONTINUED,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
