@@ -215,6 +215,35 @@ def plot_seed_curves(ax: Axes, runs: Sequence[RunResult], continued: Sequence[Ru
     ax.grid(alpha=0.3)
 
 
+def continuation_figure(base: ExperimentResults, more: ExperimentResults) -> Figure | None:
+    """A panel of :func:`plot_seed_curves` for each (arm, ``T``) of ``base`` where ``more``
+    trains runs on (two panels a row, each seed's line named once beneath them); ``None``
+    where it trains none."""
+    import matplotlib.pyplot as plt
+
+    drawn = [(arm, T) for arm in base.spec.arms for T in base.Ts if more.select(arm, T)]
+    if not drawn:
+        return None
+    rows = (len(drawn) + 1) // 2
+    height = 0.6 + 3.0 * rows
+    fig, axes = plt.subplots(rows, min(2, len(drawn)), squeeze=False,
+                             figsize=(FIGURE_WIDTH, height))
+    for ax, (arm, T) in zip(axes.flat, drawn, strict=False):  # a spare panel stays empty
+        plot_seed_curves(ax, base.select(arm, T), more.select(arm, T))
+        ax.set_title(f"{arm.label}, T = {T}", fontsize=8)
+    for ax in axes.flat[len(drawn):]:
+        ax.set_visible(False)
+    legend: dict[str, object] = {}  # each seed's line once, whichever panel drew it
+    for ax in axes.flat:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            legend.setdefault(label, h)
+    fig.legend(legend.values(), legend.keys(), loc="lower center", ncol=5, fontsize=7)
+    fig.suptitle(f"{base.spec.name}, each seed; dashed: trained on ({more.spec.name})",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.5 / height, 1, 1))
+    return fig
+
+
 def experiment_figure(results: ExperimentResults, arms: Sequence[Arm] | None = None) -> Figure:
     """The figure of an experiment: final success rate and final return against ``T``."""
     import matplotlib.pyplot as plt

@@ -39,7 +39,11 @@ from memrl_core.experiments import (  # noqa: E402
     score,
 )
 from memrl_core.experiments import specs as specs_module  # noqa: E402
-from memrl_core.plotting import decoupling_figure, plot_final_vs_T  # noqa: E402
+from memrl_core.plotting import (  # noqa: E402
+    continuation_figure,
+    decoupling_figure,
+    plot_final_vs_T,
+)
 from memrl_core.train import RunDirError  # noqa: E402
 from memrl_core.widgets import precomputed_switch, train_live  # noqa: E402
 
@@ -162,6 +166,23 @@ def test_ablation_curves_draw_each_sweep_mean_and_the_bound():
         ablation_curves([base, variant], specs_module.LSTM, 100)
     with pytest.raises(ValueError, match="sweeps must hold 2 to 3 results, got 1"):
         ablation_curves([base], specs_module.GPT_1_QK, 100)
+    plt.close(fig)
+
+
+def test_continuation_figure_draws_a_panel_per_continued_T_and_the_continuations_dashed():
+    """Seeds 0 and 1 of GPT at T = 100; seed 1 trained on from episode 200 to 400. One panel:
+    both seeds solid to 200, seed 1 dashed from 200 on; no continuation, no figure."""
+    base = ExperimentResults(get_experiment("passive-long-half"), "full",
+                             [_curve(0, [0, 1, 1]), _curve(1, [0, 0.5, 0.5])], {})
+    more = ExperimentResults(get_experiment("passive-long-half-continued"), "full",
+                             [_curve(1, [0, 0.5, 0.5, 1, 1])], {})
+    fig = continuation_figure(base, more)
+    (ax,) = [a for a in fig.axes if a.get_visible()]
+    lines = {(ln.get_label(), ln.get_linestyle()): list(ln.get_xdata()) for ln in ax.get_lines()}
+    assert lines == {("seed 0", "-"): [0, 100, 200], ("seed 1", "-"): [0, 100, 200],
+                     ("seed 1, continued", "--"): [200, 300, 400]}
+    assert ax.get_title() == "GPT (1 layer, 1 head, QK-norm 3), T = 100"
+    assert continuation_figure(base, dataclasses.replace(more, runs=[])) is None
     plt.close(fig)
 
 
@@ -881,6 +902,27 @@ def test_the_half_width_learning_rate_ablation_changes_only_the_learning_rate():
         config, theirs = run.config(), base[(run.T, run.seed)].config()
         assert config.agent_config().lr == 3e-4 and theirs.agent_config().lr == 1e-3
         assert dataclasses.replace(config, agent=theirs.agent) == theirs
+
+
+def test_the_half_width_continuation_trains_on_every_committed_run_below_095():
+    """``passive-long-half-continued`` continues exactly the runs of ``passive-long-half`` at
+    T = 100 and 200 whose committed final success (the mean of the evaluations in the last
+    5% of the steps, read here from the CSVs) is below 0.95, each with its own T and seed."""
+    folder = Path(__file__).resolve().parents[1] / "results" / "passive-long-half"
+    below = set()
+    for run in get_experiment("passive-long-half").runs("full"):
+        if run.T not in (100, 200):
+            continue
+        rows = [(float(r["env_steps"]), float(r["eval_success"]))
+                for r in _read_csv(folder / f"{run.run_id}.csv")]
+        last = max(steps for steps, _ in rows)
+        final = [v for steps, v in rows if steps >= 0.95 * last]
+        if sum(final) / len(final) < 0.95:
+            below.add(run.run_id)
+    runs = get_experiment("passive-long-half-continued").runs("full")
+    assert {r.source.run_id for r in runs} == below
+    assert all((r.T, r.seed) == (r.source.T, r.source.seed) for r in runs)
+    assert {r.config().num_episodes for r in runs} == {4000}
 
 
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():

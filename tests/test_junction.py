@@ -361,6 +361,22 @@ def test_turn_explorations_fall_as_one_over_T_at_the_papers_final_epsilon():
         turn_explorations(TrainConfig(env=ACTIVE, T=10, num_episodes=100))
 
 
+def test_a_continuation_explores_at_the_final_epsilon_after_its_sources_schedule():
+    """A run continued from 2000 to 3000 episodes (the schedule over the first 2000) explores
+    what its source did, plus 1000 episodes at epsilon = 1/T of the closed form above."""
+    T = 100
+    source = TrainConfig(env=PASSIVE, T=T, num_episodes=2000, num_envs=10)
+    longer = dataclasses.replace(source, num_episodes=3000)
+    more = 1000 * (1 - 0.75 / T) ** (T - 1) / (8 * T)
+    assert turn_explorations(longer, 2000) == pytest.approx(turn_explorations(source) + more,
+                                                            rel=1e-12)
+    # decaying over 300 episodes instead: more episodes at a high epsilon, whose walks die
+    assert turn_explorations(longer) < turn_explorations(longer, 2000)
+    for bad in (0, 3001):
+        with pytest.raises(ValueError, match=r"schedule_episodes must be in \[1, 3000\]"):
+            turn_explorations(longer, bad)
+
+
 def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving_do():
     """Hand-made readouts at T = 200 of a half-width sweep: GPT runs that remember (below 0.95
     all the same), carry the goal for one goal (attention 0.3 on the oracle: 60 times a uniform
@@ -395,8 +411,10 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
         "the goal at their end (their final success averages earlier evaluations too) and 1 "
         "turn by the goal for one goal only, with 60 times a uniform row's attention on the "
         "oracle.")
-    # a sweep that continues another: its epsilon schedule began in the source
+    # a sweep that continues another: the source's schedule, then 2000 episodes at 1/T
     cont = get_experiment("passive-long-continued")
     guess = run(GPT_1_QK, 200, 0, UP, UP, 0.5, spec=cont)
     table = outcome_text([ExperimentResults(cont, "full", [guess], {})]).split("\n\n")[0]
-    assert table.splitlines()[1].split()[-1] == "-"
+    more = 2000 * (1 - 0.75 / 200) ** 199 / (8 * 200)
+    assert float(table.splitlines()[1].split()[-1]) == pytest.approx(explored + more,
+                                                                      abs=0.005)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from memrl_core.experiments.results import load_results
+from memrl_core.experiments.results import load_results, with_continuations
 from memrl_core.experiments.specs import GPT_1, GPT_2, LSTM, Arm, get_experiment
 from memrl_core.experiments.verdicts import (
     CLAIMS,
@@ -23,6 +23,7 @@ from memrl_core.experiments.verdicts import (
     FindingsTable,
     Kind,
     ablation_text,
+    claim_results,
     claims_of,
     findings,
     judge,
@@ -158,18 +159,21 @@ def test_every_claim_is_well_formed():
 
 # -- the results page -------------------------------------------------------------------------
 
-def _write_passive(root: Path, success: dict[tuple[Arm, int], float]) -> None:
-    """A results folder of passive-tmaze under ``root`` with seeds 0 and 1 of each (arm, T) in
-    ``success``, every evaluation at that success rate (so the final value is that rate)."""
-    spec = get_experiment("passive-tmaze")
+def _write_passive(root: Path, success: dict[tuple[Arm, int], float],
+                   name: str = "passive-tmaze", seeds: tuple[int, ...] = (0, 1)) -> None:
+    """A results folder of ``name`` under ``root`` with ``seeds`` of each (arm, T) in
+    ``success``, every evaluation at that success rate (so the final value is that rate); a
+    continuation's runs name the runs they continue."""
+    spec = get_experiment(name)
     folder = root / spec.name
     folder.mkdir(parents=True)
     runs = {}
     for run in spec.runs("full"):
         rate = success.get((run.arm, run.T))
-        if rate is None or run.seed > 1:
+        if rate is None or run.seed not in seeds:
             continue
-        runs[run.run_id] = {"config": dataclasses.asdict(run.config())}
+        runs[run.run_id] = {"config": dataclasses.asdict(run.config()),
+                            **({"continues": run.source.run_id} if run.source else {})}
         with open(folder / f"{run.run_id}.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["env_steps", "eval_success", "eval_return"])
@@ -188,11 +192,12 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     _write_passive(tmp_path, {(GPT_1, 20): 1.0, (LSTM, 20): 0.5})
     rows = findings(tmp_path, Ts=(7,))
     chapter6 = [f for f in rows if f.chapter == "06_passive_tmaze"]
-    # passive-tmaze's claims, then those of passive-long, passive-long-half and -half-lr
+    # passive-tmaze's claims, then those of passive-long, passive-long-half, -half-lr and
+    # -half-continued
     passive, longer = chapter6[:3], chapter6[3:]
     # the LSTM's fall (T >= 250) and GPT's lead (T >= 500) speak of lengths beyond T = 20
     assert [f.word for f in passive] == [REPRODUCED, UNTESTED, UNTESTED]
-    assert len(longer) == 5 and all(f.word == UNTESTED for f in longer)
+    assert len(longer) == 6 and all(f.word == UNTESTED for f in longer)
     assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 20"
     assert passive[1].reason == passive[2].reason == ("no tested length in the claim's "
                                                       "range (ours: T = 20)")
@@ -209,6 +214,35 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     assert table.counts()[REPRODUCED] == 1 + (rows[-1].word == REPRODUCED)
     assert '<a href="06_passive_tmaze.html">' in table._repr_html_()
     assert "verdict: reproduced (holds at T = 20)" in repr(table)
+
+
+def test_a_continued_sweeps_claim_is_judged_with_its_runs_in_their_sources_place(
+        tmp_path: Path):
+    """passive-long-half ends at 0 at T = 200 (seeds 0 to 2); its continuation trains seeds 0
+    and 1 on to 1.0. The continued claim is judged on the three seeds {1, 1, 0} (mean 2/3,
+    normal 95% interval 2/3 +- 1.96 * sqrt(1/3) / sqrt(3)), the half-width claim on {0, 0, 0};
+    the scale counts the continuation's own runs."""
+    qk = get_experiment("passive-long-half").arms[0]
+    _write_passive(tmp_path, {(qk, 200): 0.0}, "passive-long-half", (0, 1, 2))
+    _write_passive(tmp_path, {(qk, 200): 1.0}, "passive-long-half-continued", (0, 1))
+    rows = {f.statement: f for f in findings(tmp_path, Ts=(7,))}
+    half, cont = (rows[claims_of(n)[0].statement]
+                  for n in ("passive-long-half", "passive-long-half-continued"))
+    assert half.ours == "GPT (1 layer, 1 head, QK-norm 3): 0.00 ± 0.00 at T = 200"
+    ci = 1.96 * math.sqrt(1 / 3) / math.sqrt(3)
+    assert cont.ours == (f"GPT (1 layer, 1 head, QK-norm 3): {2 / 3:.2f} ± {ci:.2f} at "
+                         "T = 200")
+    assert (half.word, cont.word) == (NOT_REPRODUCED, NOT_REPRODUCED)
+    assert cont.scale.endswith("; 2 of 6 runs in results/")
+    merged = claim_results("passive-long-half-continued", tmp_path)
+    assert sorted(r.run_id for r in merged.runs) == [
+        "passive-k8-half-T200-gpt-1l1h-qk3-s2", "passive-k8-half-cont-T200-gpt-1l1h-qk3-s0",
+        "passive-k8-half-cont-T200-gpt-1l1h-qk3-s1"]
+    assert [r.run_id for r in claim_results("passive-long-half", tmp_path).runs] == [
+        f"passive-k8-half-T200-gpt-1l1h-qk3-s{seed}" for seed in (0, 1, 2)]
+    with pytest.raises(ValueError, match="passive-long does not continue passive-long-half"):
+        with_continuations(merged, dataclasses.replace(merged, spec=get_experiment(
+            "passive-long")))
 
 
 def test_table1_finding_counts_comparisons():

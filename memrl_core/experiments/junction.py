@@ -48,7 +48,7 @@ from memrl_core.agents.ddqn import epsilon_schedule
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
 from memrl_core.experiments.results import ExperimentResults, RunResult, travel_episodes
-from memrl_core.experiments.specs import ACTIVE, PASSIVE
+from memrl_core.experiments.specs import ACTIVE, PASSIVE, ExperimentSpec
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
@@ -439,7 +439,7 @@ def junction_outcome(readout: dict[str, Any]) -> str:
     return "other"
 
 
-def turn_explorations(config: TrainConfig) -> float:
+def turn_explorations(config: TrainConfig, schedule_episodes: int | None = None) -> float:
     """The expected number of the training episodes of the Passive T-Maze run ``config`` in
     which exploration alone takes one given turn at ``J`` with one given goal, if the greedy
     policy walked the corridor from the first episode and turned elsewhere.
@@ -450,25 +450,43 @@ def turn_explorations(config: TrainConfig) -> float:
     probability ``epsilon / 4``, and the episode shows the given goal with probability 1/2.
     Epsilon is the agent's schedule at the start of each round of ``num_envs`` episodes. The
     count is of epsilon's random actions only: a greedy policy whose values at ``J`` lie close
-    together also tries other turns as its estimates move."""
+    together also tries other turns as its estimates move.
+
+    ``schedule_episodes`` is the budget over which the schedule ran: ``num_episodes``, or for
+    a continuation (:func:`~memrl_core.train.continue_run`) its source's, after which epsilon
+    stays at its final value."""
     if config.env != PASSIVE or not config.num_episodes:
         raise ValueError("config must be a Passive T-Maze run with a num_episodes budget, got "
                          f"env={config.env!r}, num_episodes={config.num_episodes}")
+    schedule = config.num_episodes if schedule_episodes is None else schedule_episodes
+    if not 1 <= schedule <= config.num_episodes:
+        raise ValueError(f"schedule_episodes must be in [1, {config.num_episodes}] (the run's "
+                         f"num_episodes), got {schedule_episodes}")
     agent, T, n = config.agent_config(), config.T, config.num_envs
     end = 1.0 / T if agent.epsilon_end is None else agent.epsilon_end
     total = 0.0
     for start in range(0, config.num_episodes, n):
-        eps = epsilon_schedule(start / config.num_episodes, agent.epsilon_start, end,
+        eps = epsilon_schedule(start / schedule, agent.epsilon_start, end,
                                agent.epsilon_fraction)
         episodes = min(n, config.num_episodes - start)
         total += episodes * 0.5 * (1 - 0.75 * eps) ** (T - 1) * eps / 4
     return total
 
 
+def spec_explorations(spec: ExperimentSpec, T: int, budget: str = "full") -> float:
+    """:func:`turn_explorations` of the Passive T-Maze runs of ``spec`` at ``T`` (epsilon's
+    schedule is the same for all its arms and seeds there); for a sweep that continues
+    another, epsilon ran its schedule over the source's episodes."""
+    b = spec.budget(budget)
+    run = spec.run(budget, spec.arms[0], T, b.seeds_at(T)[0])
+    source = run.source.config().num_episodes if run.source else None
+    return turn_explorations(run.config(), source)
+
+
 def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
     """Per sweep and ``T >= min_T``, the GPT runs of ``sweeps`` with a junction readout counted
-    by :func:`junction_outcome`, and the expected :func:`turn_explorations` of their protocol
-    (``-`` for a sweep that continues another, whose schedule began in its source);
+    by :func:`junction_outcome`, and the expected explorations of their protocol
+    (:func:`spec_explorations`);
     then, for the runs below a final success of 0.95 that walk to ``J``, how many stop there
     (with the largest size of their Q-values at ``J``), guess, and carry the goal there (they
     turn by it, for one goal), and how much of the junction step's attention those put on the
@@ -487,8 +505,7 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
             kinds = [junction_outcome(r.meta["junction"]) for r in runs]
             low += [(r, k) for r, k in zip(runs, kinds, strict=True)
                     if r.meta["final_success"] < 0.95]
-            explored = ("-" if res.spec.continues else  # its schedule began in the source
-                        f"{turn_explorations(TrainConfig.from_json(runs[0].meta['config'])):.2f}")
+            explored = f"{spec_explorations(res.spec, T, res.budget):.2f}"
             lines.append(f"{res.spec.name:24s} {T:4d} "
                          + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
                          + f" {explored:>8s}")

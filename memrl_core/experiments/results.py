@@ -291,6 +291,19 @@ def load_results(experiment: str, budget: str = "full",
     return ExperimentResults(spec, meta["budget"], runs, meta)
 
 
+def with_continuations(base: ExperimentResults, more: ExperimentResults) -> ExperimentResults:
+    """``base`` with each run that a run of ``more`` continues (its ``meta["continues"]``)
+    replaced by that continuation: the sweep of ``base`` where every run that ``more`` trained
+    on ends at its larger budget. Raises ``ValueError`` if ``more`` does not continue
+    ``base``'s experiment."""
+    if more.spec.continues != base.spec.name:
+        raise ValueError(f"{more.spec.name} does not continue {base.spec.name} (it continues "
+                         f"{more.spec.continues or 'nothing'})")
+    later = {r.meta["continues"]: r for r in more.runs}
+    return ExperimentResults(base.spec, base.budget,
+                             [later.get(r.run_id, r) for r in base.runs], base.meta)
+
+
 def schedule(config: TrainConfig) -> str:
     """The update schedule and the agent's batch and learning rate of a run, in words."""
     agent = config.agent_config()

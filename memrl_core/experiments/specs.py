@@ -52,7 +52,9 @@ a run ended below 0.95. :data:`PASSIVE_LONG_FP32` (``passive-long-fp32``) ablate
 arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32, and
 :data:`PASSIVE_LONG_HALF` (``passive-long-half``) the network size: the same GPT with every
 width halved; :data:`PASSIVE_LONG_HALF_LR` (``passive-long-half-lr``) runs the latter at the
-paper's learning rate at ``T = 100`` and ``200``. :data:`ACTIVE_LONG` and
+paper's learning rate at ``T = 100`` and ``200``, and :data:`PASSIVE_LONG_HALF_CONTINUED`
+(``passive-long-half-continued``) trains its runs there that ended below 0.95 on to twice the
+episodes. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;

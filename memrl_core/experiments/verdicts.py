@@ -45,6 +45,7 @@ from memrl_core.experiments.results import (
     overestimate,
     peak,
     run_bound,
+    with_continuations,
 )
 from memrl_core.experiments.specs import (
     GPT_1,
@@ -575,7 +576,9 @@ CLAIMS: tuple[Claim, ...] = (
             "success ≈ 1 at every T up to 1500 (Figs. 2 and 3: T = 50 to 1500)",
             Kind.AT_LEAST, (GPT_1_QK,), level=0.95, lengths=(None, 1500))
       for name, also in (("passive-long-half", ""),
-                         ("passive-long-half-lr", " and its learning rate 3e-4"))),
+                         ("passive-long-half-lr", " and its learning rate 3e-4"),
+                         ("passive-long-half-continued",
+                          ", each run below 0.95 trained on to 4000 episodes"))),
     *(c for name, gpt2 in (("active-tmaze", GPT_2), ("active-long", GPT_2_QK)) for c in (
         Claim(name, "the LSTM degrades as the credit-assignment length grows",
               "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (LSTM,),
@@ -636,6 +639,7 @@ CLAIMS: tuple[Claim, ...] = (
 CHAPTERS: dict[str, str] = {
     "passive-tmaze": "06_passive_tmaze", "passive-long": "06_passive_tmaze",
     "passive-long-half": "06_passive_tmaze", "passive-long-half-lr": "06_passive_tmaze",
+    "passive-long-half-continued": "06_passive_tmaze",
     "active-tmaze": "07_active_tmaze", "active-long": "07_active_tmaze",
     "active-long-scaling": "07_active_tmaze",
     "active-scaling": "07_active_tmaze", "visual-match": "08_pixel_tasks",
@@ -644,7 +648,7 @@ CHAPTERS: dict[str, str] = {
 """The chapter (its notebook's name) that runs each experiment and shows its claims."""
 AREAS: dict[str, str] = {
     "passive-tmaze": "memory", "passive-long": "memory", "passive-long-half": "memory",
-    "passive-long-half-lr": "memory",
+    "passive-long-half-lr": "memory", "passive-long-half-continued": "memory",
     "visual-match": "memory",
     "active-tmaze": "credit assignment", "active-long": "credit assignment",
     "active-long-scaling": "credit assignment",
@@ -688,6 +692,18 @@ def committed_results(experiment: str,
         return load_results(experiment, "full", root)
     except FileNotFoundError:
         return None
+
+
+def claim_results(experiment: str, root: Path | None = None) -> ExperimentResults | None:
+    """The results that the claims of ``experiment`` are judged on: its committed results, or,
+    for a sweep that continues another, that sweep's with each continued run in its source's
+    place (:func:`~.results.with_continuations`); ``None`` where either has none yet."""
+    results = committed_results(experiment, root)
+    source = get_experiment(experiment).continues
+    if results is None or not source:
+        return results
+    base = committed_results(source, root)
+    return None if base is None else with_continuations(base, results)
 
 
 def scale_of(experiment: str, results: ExperimentResults | None) -> str:
@@ -755,8 +771,8 @@ def findings(root: Path | None = None, Ts: Sequence[int] = TABLE1_TS) -> list[Fi
     committed ``results/``), grouped by area as in :data:`AREAS`, then the Table 1 row."""
     out = []
     for experiment in dict.fromkeys(c.experiment for c in CLAIMS):
-        results = committed_results(experiment, root)
-        scale = scale_of(experiment, results)
+        scale = scale_of(experiment, committed_results(experiment, root))
+        results = claim_results(experiment, root)
         for claim in claims_of(experiment):
             v = judge(claim, results)
             out.append(Finding(AREAS[experiment], claim.statement, claim.paper, v.ours, v.word,
