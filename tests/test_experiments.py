@@ -905,14 +905,12 @@ def test_the_half_width_learning_rate_ablation_changes_only_the_learning_rate():
 
 
 def test_the_half_width_continuation_trains_on_every_committed_run_below_095():
-    """``passive-long-half-continued`` continues exactly the runs of ``passive-long-half`` at
-    T = 100 and 200 whose committed final success (the mean of the evaluations in the last
-    5% of the steps, read here from the CSVs) is below 0.95, each with its own T and seed."""
+    """``passive-long-half-continued`` continues exactly the runs of ``passive-long-half``
+    whose committed final success (the mean of the evaluations in the last 5% of the steps,
+    read here from the CSVs) is below 0.95, each with its own T and seed."""
     folder = Path(__file__).resolve().parents[1] / "results" / "passive-long-half"
     below = set()
     for run in get_experiment("passive-long-half").runs("full"):
-        if run.T not in (100, 200):
-            continue
         rows = [(float(r["env_steps"]), float(r["eval_success"]))
                 for r in _read_csv(folder / f"{run.run_id}.csv")]
         last = max(steps for steps, _ in rows)

@@ -233,7 +233,7 @@ def test_a_continued_sweeps_claim_is_judged_with_its_runs_in_their_sources_place
     assert cont.ours == (f"GPT (1 layer, 1 head, QK-norm 3): {2 / 3:.2f} ± {ci:.2f} at "
                          "T = 200")
     assert (half.word, cont.word) == (NOT_REPRODUCED, NOT_REPRODUCED)
-    assert cont.scale.endswith("; 2 of 6 runs in results/")
+    assert cont.scale.endswith("; 2 of 7 runs in results/")
     merged = claim_results("passive-long-half-continued", tmp_path)
     assert sorted(r.run_id for r in merged.runs) == [
         "passive-k8-half-T200-gpt-1l1h-qk3-s2", "passive-k8-half-cont-T200-gpt-1l1h-qk3-s0",

@@ -53,7 +53,7 @@ arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32, and
 :data:`PASSIVE_LONG_HALF` (``passive-long-half``) the network size: the same GPT with every
 width halved; :data:`PASSIVE_LONG_HALF_LR` (``passive-long-half-lr``) runs the latter at the
 paper's learning rate at ``T = 100`` and ``200``, and :data:`PASSIVE_LONG_HALF_CONTINUED`
-(``passive-long-half-continued``) trains its runs there that ended below 0.95 on to twice the
+(``passive-long-half-continued``) trains on its runs that ended below 0.95 to twice the
 episodes. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
@@ -512,15 +512,15 @@ estimates against it, and also learns the walk more slowly (chapter 06 shows whi
 mattered)."""
 PASSIVE_LONG_HALF_CONTINUED = dataclasses.replace(
     _tmaze("passive-long-half-continued",
-           "Passive T-Maze at T = 100 and 200 at half widths: the runs of passive-long-half "
-           "that ended below 0.95, continued from 2000 to 4000 episodes",
+           "Passive T-Maze at half widths: the runs of passive-long-half that ended below "
+           "0.95, continued from 2000 to 4000 episodes",
            PASSIVE, (GPT_1_QK,),
-           dataclasses.replace(_k8((100, 200)), num_episodes=4000,
-                               per_value=((100, (("seeds", (3,)),)),)),
+           dataclasses.replace(_k8((50, 100, 200)), num_episodes=4000,
+                               per_value=((50, (("seeds", (4,)),)), (100, (("seeds", (3,)),)))),
            agent=PASSIVE_LONG_HALF.agent, label="k8-half-cont", model=PASSIVE_LONG_HALF.model),
     quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long-half")
 """The budget test of :data:`PASSIVE_LONG_HALF`, the cheapest network that solved ``T = 100``:
-its runs at ``T = 100`` and ``200`` that ended below a final success of 0.95 (seed 3 at
+its runs that ended below a final success of 0.95 (seed 4 at ``T = 50``, seed 3 at
 ``T = 100``, every seed at ``T = 200``), trained on at the same protocol, epsilon staying at
 ``1/T``, to twice the episodes. Twice the episodes at ``T = 200`` give epsilon about as many
 chances to take each turn at the junction (:func:`~.junction.turn_explorations`) as the
