@@ -923,6 +923,22 @@ def test_the_half_width_continuation_trains_on_every_committed_run_below_095():
     assert {r.config().num_episodes for r in runs} == {4000}
 
 
+def test_the_half_width_target_ablation_lags_the_papers_episodes_behind():
+    """Every run of ``passive-long-half-target`` is the run of ``passive-long-half`` with its
+    T (200 only) and seed with the target update rate changed, to the rate whose lag per
+    episode, tau times the updates of an episode, is the paper's (Table 4: tau 0.005, 0.25
+    updates per step, so 0.005 * 200 / 4 an episode at T = 200)."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
+    runs = get_experiment("passive-long-half-target").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == [(200, s) for s in range(5)]
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        tau, upe = config.agent_config().tau, config.updates_for_episode(run.T)
+        assert tau * upe == pytest.approx(0.005 * 200 / 4, rel=1e-12)
+        assert theirs.agent_config().tau == 0.005
+        assert dataclasses.replace(config, agent=theirs.agent) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""

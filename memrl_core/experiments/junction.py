@@ -387,17 +387,20 @@ def walk_text(results: ExperimentResults) -> str:
     it needs to relearn it, and per goal the step where its greedy walk leaves the optimal one
     (``-``: it walks to ``J``); then the runs that remember the goal at ``J`` but, for some goal,
     leave the walk before it, counted: their memory is there, and it turns them too early."""
-    lines = [f"{'run':30s} {'final':>5s} {'remembers':>9s} {'relearn':>7s} "
+    runs = sorted(results.runs, key=lambda r: (r.T, r.arm.key, r.seed))
+    names = {r.run_id: r.run_id.removeprefix("passive-") for r in runs}
+    w = max([3, *map(len, names.values())])  # the widest id, or the header
+    lines = [f"{'run':{w}s} {'final':>5s} {'remembers':>9s} {'relearn':>7s} "
              f"{'leaves (up, down)':>17s}"]
     read, early = [], []
-    for r in sorted(results.runs, key=lambda r: (r.T, r.arm.key, r.seed)):
+    for r in runs:
         j = r.meta.get("junction")
         if not j or "leaves" not in j["up"]:
             continue
         read.append(r)
         leaves = [j[g]["leaves"] for g in GOALS]
         again = j.get("relearn")
-        lines.append(f"{r.run_id.removeprefix('passive-'):30s} {r.meta['final_success']:5.2f} "
+        lines.append(f"{names[r.run_id]:{w}s} {r.meta['final_success']:5.2f} "
                      f"{str(j['remembers']):>9s} {'-' if again is None else again:>7} "
                      f"{', '.join('-' if t is None else str(t) for t in leaves):>17s}")
         if j["remembers"] and any(t is not None for t in leaves):

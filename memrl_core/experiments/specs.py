@@ -525,6 +525,24 @@ its runs that ended below a final success of 0.95 (seed 4 at ``T = 50``, seed 3 
 ``1/T``, to twice the episodes. Twice the episodes at ``T = 200`` give epsilon about as many
 chances to take each turn at the junction (:func:`~.junction.turn_explorations`) as the
 source's 2000 episodes gave at ``T = 100``."""
+PAPER_TARGET_LAG = 0.005 * 200 / 4 / 8
+"""The target update rate that gives 8 updates per episode at ``T = 200`` the paper's lag of
+the target network in episodes: ``tau U`` at the paper's rate 0.005 and ``U = 0.25 T`` updates
+per episode is 0.25 an episode, and ``0.25 / 8 = 1/32``."""
+PASSIVE_LONG_HALF_TARGET = _tmaze(
+    "passive-long-half-target",
+    "The paper's target lag per episode at half widths: Passive T-Maze at T = 200, the GPT of "
+    "passive-long-half, target update rate 1/32",
+    PASSIVE, (GPT_1_QK,), _k8((200,)),
+    agent=PASSIVE_LONG_HALF.agent + (("tau", PAPER_TARGET_LAG),), label="k8-half-tau1-32",
+    model=PASSIVE_LONG_HALF.model)
+"""The ablation of the target update rate of :data:`PASSIVE_LONG_HALF` at ``T = 200``. The
+final reward reaches the value of a step ``k`` steps before the junction through ``k`` lags
+of the target network (:func:`~.results.travel_episodes`): at the protocol's 8 updates per
+episode and the paper's rate 0.005 that takes about 5000 episodes at ``T = 200``, at the
+paper's ratio (50 updates per episode there) 800. Until it arrives, the corridor's right
+action leads the others by no more than a step's penalty, ``1/(T - 1)``. At the rate
+:data:`PAPER_TARGET_LAG` the travel takes the paper's 800 episodes."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -670,6 +688,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF,
     PASSIVE_LONG_HALF_LR,
     PASSIVE_LONG_HALF_CONTINUED,
+    PASSIVE_LONG_HALF_TARGET,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
