@@ -54,7 +54,8 @@ arithmetic: the GPT of ``passive-long`` at ``T = 20`` in float32, and
 width halved; :data:`PASSIVE_LONG_HALF_LR` (``passive-long-half-lr``) runs the latter at the
 paper's learning rate at ``T = 100`` and ``200``, and :data:`PASSIVE_LONG_HALF_CONTINUED`
 (``passive-long-half-continued``) trains on its runs that ended below 0.95 to twice the
-episodes. :data:`ACTIVE_LONG` and
+episodes; :data:`PASSIVE_LONG_HALF_TARGET` (``passive-long-half-target``) runs it at
+``T = 200`` with the target network's lag per episode at the paper's. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
