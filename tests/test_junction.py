@@ -411,10 +411,13 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
         "the goal at their end (their final success averages earlier evaluations too) and 1 "
         "turn by the goal for one goal only, with 60 times a uniform row's attention on the "
         "oracle.")
-    # a sweep that continues another: the source's schedule, then 2000 episodes at 1/T
-    cont = get_experiment("passive-long-continued")
+    # a sweep that continues another: the source's schedule, then 2000 episodes at 1/T; its
+    # long name beside the source's, the columns still in line
+    cont = get_experiment("passive-long-half-continued")
     guess = run(GPT_1_QK, 200, 0, UP, UP, 0.5, spec=cont)
-    table = outcome_text([ExperimentResults(cont, "full", [guess], {})]).split("\n\n")[0]
+    table = outcome_text([ExperimentResults(spec, "full", runs[:1], {}),
+                          ExperimentResults(cont, "full", [guess], {})]).split("\n\n")[0]
     more = 2000 * (1 - 0.75 / 200) ** 199 / (8 * 200)
-    assert float(table.splitlines()[1].split()[-1]) == pytest.approx(explored + more,
+    assert float(table.splitlines()[2].split()[-1]) == pytest.approx(explored + more,
                                                                       abs=0.005)
+    assert len({len(line) for line in table.splitlines()}) == 1

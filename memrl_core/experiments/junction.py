@@ -496,7 +496,8 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
     oracle, against the ``1/T`` of a uniform row."""
     short = {"remembers": "rem", "one goal": "one", "guesses": "guess", "stops": "stop",
              "leaves the walk": "leave", "other": "other"}
-    lines = [f"{'':24s} {'T':>4s} " + " ".join(f"{short[o]:>5s}" for o in OUTCOMES)
+    w = max(len(res.spec.name) for res in sweeps) if sweeps else 0  # the widest name
+    lines = [f"{'':{w}s} {'T':>4s} " + " ".join(f"{short[o]:>5s}" for o in OUTCOMES)
              + f" {'explored':>8s}"]
     low: list[tuple[RunResult, str]] = []
     for res in sweeps:
@@ -509,7 +510,7 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
             low += [(r, k) for r, k in zip(runs, kinds, strict=True)
                     if r.meta["final_success"] < 0.95]
             explored = f"{spec_explorations(res.spec, T, res.budget):.2f}"
-            lines.append(f"{res.spec.name:24s} {T:4d} "
+            lines.append(f"{res.spec.name:{w}s} {T:4d} "
                          + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
                          + f" {explored:>8s}")
     walked = [(r, k) for r, k in low if k not in ("leaves the walk", "other")]
