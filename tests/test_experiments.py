@@ -939,6 +939,20 @@ def test_the_half_width_target_ablation_lags_the_papers_episodes_behind():
         assert dataclasses.replace(config, agent=theirs.agent) == theirs
 
 
+def test_the_half_width_update_ablation_makes_four_times_the_updates():
+    """Every run of ``passive-long-half-updates`` is the run of ``passive-long-half`` with its
+    T (200 only) and seed with 32 updates per episode in place of 8, so 64 000 updates in
+    its 2000 episodes; the target rate stays the paper's (Table 4: 0.005)."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
+    runs = get_experiment("passive-long-half-updates").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == [(200, s) for s in range(5)]
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert config.num_episodes * config.updates_for_episode(run.T) == 64_000
+        assert config.agent_config().tau == theirs.agent_config().tau == 0.005
+        assert dataclasses.replace(config, updates_per_episode=8) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""

@@ -55,7 +55,9 @@ width halved; :data:`PASSIVE_LONG_HALF_LR` (``passive-long-half-lr``) runs the l
 paper's learning rate at ``T = 100`` and ``200``, and :data:`PASSIVE_LONG_HALF_CONTINUED`
 (``passive-long-half-continued``) trains on its runs that ended below 0.95 to twice the
 episodes; :data:`PASSIVE_LONG_HALF_TARGET` (``passive-long-half-target``) runs it at
-``T = 200`` with the target network's lag per episode at the paper's. :data:`ACTIVE_LONG` and
+``T = 200`` with the target network's lag per episode at the paper's, and
+:data:`PASSIVE_LONG_HALF_UPDATES` (``passive-long-half-updates``) with four times the
+updates per episode. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -544,6 +546,19 @@ episode and the paper's rate 0.005 that takes about 5000 episodes at ``T = 200``
 paper's ratio (50 updates per episode there) 800. Until it arrives, the corridor's right
 action leads the others by no more than a step's penalty, ``1/(T - 1)``. At the rate
 :data:`PAPER_TARGET_LAG` the travel takes the paper's 800 episodes."""
+PASSIVE_LONG_HALF_UPDATES = _tmaze(
+    "passive-long-half-updates",
+    "Four times the updates at half widths: Passive T-Maze at T = 200, the GPT of "
+    "passive-long-half, 32 updates per episode",
+    PASSIVE, (GPT_1_QK,), dataclasses.replace(_k8((200,)), updates_per_episode=32),
+    agent=PASSIVE_LONG_HALF.agent, label="k32-half", model=PASSIVE_LONG_HALF.model)
+"""The ablation of the number of updates of :data:`PASSIVE_LONG_HALF` at ``T = 200``: 32
+updates per episode instead of 8, at the paper's target update rate 0.005, so that the
+final reward travels to the corridor's first step in about 1250 episodes
+(:func:`~.results.travel_episodes`) instead of 5000. The paper's ratio makes 50 updates an
+episode there (400 000 in 8000 episodes); this run makes 64 000 in 2000. Where
+:data:`PASSIVE_LONG_HALF_TARGET` shortens the lag by a faster target at the same updates,
+this one shortens it by more updates at the same target rate."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -690,6 +705,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF_LR,
     PASSIVE_LONG_HALF_CONTINUED,
     PASSIVE_LONG_HALF_TARGET,
+    PASSIVE_LONG_HALF_UPDATES,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
