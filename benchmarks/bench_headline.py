@@ -11,6 +11,10 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
                         model 128, observation and action embeddings 64, Q head (256, 256))
                         and at each divided by 2 (``passive-long-half``) and by 4, with the
                         trained parameters of each
+  --only allocator      ms per update of the QK-norm GPT at half widths, T = 100 and 200,
+                        batch 32, 1 thread, each in a fresh process: with glibc's default
+                        allocator settings and with `train.hold_freed_memory` (what every
+                        run sets)
   --only first-success  from the logs of committed results: for each run at T = 50 of the
                         sweeps and of the study (every T of ``passive-long`` and of
                         ``passive-long-half``), the updates, episodes and seconds of training
@@ -25,6 +29,7 @@ one chosen for the long mazes (``passive-long``: 8 updates of 32 episodes, QK-no
     .venv/bin/python benchmarks/bench_headline.py --only five-seeds --setting passive-long
     .venv/bin/python benchmarks/bench_headline.py --fp32 --only update --only five-seeds
     .venv/bin/python benchmarks/bench_headline.py --fp32 --only widths
+    .venv/bin/python benchmarks/bench_headline.py --only allocator
 
 The sweeps train with bfloat16 autocast, which CPUs with AMX or AVX-512-BF16 run several
 times faster than float32. A CPU without either (AVX2 only, as most laptops) emulates it, an
@@ -54,7 +59,7 @@ from memrl_core.experiments.runner import train_run
 from memrl_core.experiments.specs import GPT_1, GPT_1_QK, LSTM, PROTOCOL_STUDY
 from memrl_core.models import ModelConfig
 from memrl_core.replay import EpisodicReplay
-from memrl_core.train import play, read_log
+from memrl_core.train import hold_freed_memory, play, read_log
 
 TS = (50, 100, 200)
 ARMS = (LSTM, GPT_1, GPT_1_QK)
@@ -108,6 +113,32 @@ def print_widths(bf16: bool, batch: int = 32) -> None:
             paper.setdefault(T, ms)
             row += f" {ms:8.1f} {ms / paper[T]:9.2f}"
         print(row)
+
+
+def held_ms_per_update(T: int, bf16: bool, hold: bool) -> float:
+    """:func:`ms_per_update` of the GPT of ``passive-long-half`` at ``T`` (batch 32), in
+    this process after :func:`~memrl_core.train.hold_freed_memory` if ``hold``."""
+    torch.set_num_threads(1)
+    if hold and not hold_freed_memory():
+        raise RuntimeError("hold_freed_memory: not glibc, nothing to measure")
+    half = get_experiment("passive-long-half")
+    model = dataclasses.replace(GPT_1_QK.model(), **dict(half.model))
+    return ms_per_update(T, model, 32, bf16, dict(half.agent)["hidden"])
+
+
+def print_allocator(bf16: bool) -> None:
+    """ms per update with glibc's default allocator settings and with freed memory held."""
+    print("\nms per update of the GPT of passive-long-half, batch 32, "
+          f"{'bf16' if bf16 else 'fp32'}, 1 thread, a fresh process each (best of 3 means "
+          "of 20)")
+    print(f"{'T':>4} {'glibc defaults':>15} {'memory held':>12} {'ratio':>6}")
+    ctx = multiprocessing.get_context("spawn")
+    for T in TS[1:]:
+        with ctx.Pool(1) as pool:
+            default = pool.apply(held_ms_per_update, (T, bf16, False))
+        with ctx.Pool(1) as pool:
+            held = pool.apply(held_ms_per_update, (T, bf16, True))
+        print(f"{T:>4} {default:15.1f} {held:12.1f} {held / default:6.2f}")
 
 
 def first_success(rows: list[dict[str, str]]) -> tuple[float, float, float] | None:
@@ -172,7 +203,8 @@ def five_seeds(setting: str, bf16: bool, limit_min: float | None, T: int = 100) 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", action="append",
-                        choices=["update", "widths", "first-success", "five-seeds"])
+                        choices=["update", "widths", "allocator", "first-success",
+                                 "five-seeds"])
     parser.add_argument("--setting", default=SETTINGS[0], choices=SETTINGS,
                         help="the sweep or study setting whose GPT arm the five seeds train")
     parser.add_argument("--fp32", action="store_true",
@@ -181,7 +213,7 @@ def main() -> None:
                         help="five-seeds: stop after this many minutes and report where each "
                              "seed got (default: no limit)")
     args = parser.parse_args()
-    parts = args.only or ["update", "widths", "first-success", "five-seeds"]
+    parts = args.only or ["update", "widths", "allocator", "first-success", "five-seeds"]
     bf16 = not args.fp32
     torch.set_num_threads(1)
     print(f"torch {torch.__version__}, CPU instruction set "
@@ -198,6 +230,8 @@ def main() -> None:
               f"T = {', '.join(map(str, TS))}), passive-long {ours:g}")
     if "widths" in parts:
         print_widths(bf16)
+    if "allocator" in parts:
+        print_allocator(bf16)
     if "first-success" in parts:
         for name in ("passive-tmaze", *(spec.name for spec in PROTOCOL_STUDY)):
             print_first_success(get_experiment(name).title, committed_logs(name))

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import ctypes
 import dataclasses
 import fcntl
 import json
@@ -400,6 +401,31 @@ def _hardware(device: torch.device) -> dict[str, Any]:
     return hw
 
 
+_M_TRIM_THRESHOLD, _M_TOP_PAD, _M_MMAP_THRESHOLD = -1, -2, -3  # glibc's mallopt options
+
+
+def hold_freed_memory() -> bool:
+    """Make glibc's allocator keep the memory the process frees, for its next allocations.
+
+    An update allocates and frees the same activations, megabytes of them at ``T = 200``,
+    over and over. By default glibc gives the top of its heap back to the kernel once more
+    than a threshold is free there, and serves large blocks with ``mmap``, so each update
+    faults the same pages in again: at half widths and ``T = 200`` about 50 000 page faults
+    a second (``perf stat``) and a sixth of an update's time on a 2-core EPYC
+    (``benchmarks/bench_headline.py --only allocator``). Fixed thresholds (blocks up to 32
+    MiB from the heap, trimmed only past 1 GiB free) keep those pages mapped. It changes
+    where memory comes from, never a number. Returns whether it applied (on glibc only)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:  # another C library (musl)
+        return False
+    settings = ((_M_MMAP_THRESHOLD, 32 << 20), (_M_TRIM_THRESHOLD, 1 << 30),
+                (_M_TOP_PAD, 64 << 20))
+    return all(libc.mallopt(option, value) == 1 for option, value in settings)
+
+
 def same_config(saved: dict[str, Any], config: TrainConfig) -> bool:
     """Whether ``saved`` (a config as stored in JSON, by this version or an older one:
     :meth:`TrainConfig.from_json`) is ``config``. An option added after ``saved`` was written
@@ -507,6 +533,7 @@ def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> Tr
         for leftover in run_dir.glob("*.tmp"):  # of a killed process (we hold the lock)
             leftover.unlink()
         torch.set_num_threads(config.threads or 1)
+        hold_freed_memory()
         meta_path = run_dir / "config.json"
         if not meta_path.exists():
             meta = {"config": dataclasses.asdict(config), "seed": config.seed,

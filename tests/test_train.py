@@ -484,3 +484,36 @@ def test_the_cli_continues_a_finished_run_given_the_same_options(tmp_path):
     out = subprocess.run([*bad, "--continue-from", str(tmp_path / "source")], cwd=ROOT,
                          capture_output=True, text=True)
     assert out.returncode != 0 and "num_episodes must be > the source's 32" in out.stderr
+
+
+_FAULTS = """
+import resource, sys, torch
+from memrl_core.train import hold_freed_memory
+held = sys.argv[1] == "1" and hold_freed_memory()
+def cycle():  # what an update does: allocate its activations, use them, free them
+    blocks = [torch.ones(1 << 20) for _ in range(12)]  # 12 blocks of 4 MiB
+    del blocks
+cycle()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(10):
+    cycle()
+print(held, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or
+                    os.confstr("CS_GNU_LIBC_VERSION") is None, reason="glibc's allocator")
+def test_held_memory_is_not_faulted_in_again():
+    """Ten rounds of allocating and freeing 48 MiB in 4 MiB blocks: by glibc's defaults the
+    memory freed at the top of the heap (or a block's own mapping) goes back to the kernel,
+    and the rounds fault at least one round's 12 * 1024 pages in again (most often every
+    round's); with :func:`hold_freed_memory` they reuse the first round's pages and fault
+    fewer than a quarter of one round's."""
+    def faults(hold: str) -> tuple[str, int]:
+        out = subprocess.run([sys.executable, "-c", _FAULTS, hold], capture_output=True,
+                             text=True, check=True, cwd=ROOT).stdout.split()
+        return out[0], int(out[1])
+    (held_default, default), (held, kept) = faults("0"), faults("1")
+    assert (held_default, held) == ("False", "True")
+    assert default >= 12 * 1024 * 0.9  # pages of 4 KiB
+    assert kept < 12 * 1024 / 4

@@ -579,7 +579,8 @@ CLAIMS: tuple[Claim, ...] = (
                          ("passive-long-half-lr", " and its learning rate 3e-4"),
                          ("passive-long-half-continued",
                           ", each run below 0.95 trained on to 4000 episodes"),
-                         ("passive-long-half-target", " and a target update rate of 1/32"))),
+                         ("passive-long-half-target", " and a target update rate of 1/32"),
+                         ("passive-long-half-updates", " and 32 updates per episode"))),
     *(c for name, gpt2 in (("active-tmaze", GPT_2), ("active-long", GPT_2_QK)) for c in (
         Claim(name, "the LSTM degrades as the credit-assignment length grows",
               "from T = 20 to 500, failing by T = 250 (Fig. 4)", Kind.DEGRADES, (LSTM,),
@@ -642,6 +643,7 @@ CHAPTERS: dict[str, str] = {
     "passive-long-half": "06_passive_tmaze", "passive-long-half-lr": "06_passive_tmaze",
     "passive-long-half-continued": "06_passive_tmaze",
     "passive-long-half-target": "06_passive_tmaze",
+    "passive-long-half-updates": "06_passive_tmaze",
     "active-tmaze": "07_active_tmaze", "active-long": "07_active_tmaze",
     "active-long-scaling": "07_active_tmaze",
     "active-scaling": "07_active_tmaze", "visual-match": "08_pixel_tasks",
@@ -651,7 +653,7 @@ CHAPTERS: dict[str, str] = {
 AREAS: dict[str, str] = {
     "passive-tmaze": "memory", "passive-long": "memory", "passive-long-half": "memory",
     "passive-long-half-lr": "memory", "passive-long-half-continued": "memory",
-    "passive-long-half-target": "memory",
+    "passive-long-half-target": "memory", "passive-long-half-updates": "memory",
     "visual-match": "memory",
     "active-tmaze": "credit assignment", "active-long": "credit assignment",
     "active-long-scaling": "credit assignment",
