@@ -388,14 +388,15 @@ def _versions() -> dict[str, str]:
             "memrl_core": memrl_core.__version__}
 
 
-def _hardware(device: torch.device) -> dict[str, Any]:
+def _hardware(device: torch.device, memory_held: bool) -> dict[str, Any]:
     """The machine a run trains on; ``cpu_capability`` is the instruction set that PyTorch's
-    CPU kernels use (``AVX2``, ``AVX512``; with AMX or AVX-512-BF16 bfloat16 is native)."""
+    CPU kernels use (``AVX2``, ``AVX512``; with AMX or AVX-512-BF16 bfloat16 is native), and
+    ``memory_held`` whether :func:`hold_freed_memory` applied (it speeds an update up)."""
     hw: dict[str, Any] = {"machine": platform.machine(), "processor": platform.processor(),
                           "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
                           "platform": platform.platform(),
                           "cpu_capability": torch.backends.cpu.get_cpu_capability(),
-                          "native_bf16": cpu_has_native_bf16()}
+                          "native_bf16": cpu_has_native_bf16(), "memory_held": memory_held}
     if device.type == "cuda":
         hw["gpu"] = torch.cuda.get_device_name(device)
     return hw
@@ -533,13 +534,13 @@ def train(config: TrainConfig, run_dir: str | Path, progress: bool = True) -> Tr
         for leftover in run_dir.glob("*.tmp"):  # of a killed process (we hold the lock)
             leftover.unlink()
         torch.set_num_threads(config.threads or 1)
-        hold_freed_memory()
+        memory_held = hold_freed_memory()
         meta_path = run_dir / "config.json"
         if not meta_path.exists():
             meta = {"config": dataclasses.asdict(config), "seed": config.seed,
                     "agent_config": dataclasses.asdict(config.agent_config()),
                     "horizon": horizon, "versions": _versions(), "device": str(device),
-                    "hardware": _hardware(device), "command": sys.argv}
+                    "hardware": _hardware(device, memory_held), "command": sys.argv}
             atomic_write(meta_path, lambda p: p.write_text(json.dumps(meta, indent=2)))
         return _Run(config, horizon, device, run_dir).run(progress, state)
 
