@@ -542,19 +542,29 @@ def test_reproduce_continues_a_run_after_training_its_source(tiny, tmp_path, mon
                   work_root=tmp_path / "work", log=lambda s: None)
 
 
-def _curve(seed: int, success: list[float], every: int = 100) -> RunResult:
-    """A Passive T-Maze run of GPT at T = 100 evaluated every ``every`` episodes."""
+def _curve(seed: int, success: list[float], every: int = 100,
+           returns: list[float] | None = None) -> RunResult:
+    """A Passive T-Maze run of GPT at T = 100 evaluated every ``every`` episodes; unless
+    given, its returns are those of walking to a goal where the success is above 0 (a
+    success is a return of 1, the corridor costs nothing) and of never stepping right
+    where it is 0."""
     episodes = np.arange(len(success), dtype=float) * every
     log = {"episodes": episodes, "env_steps": 100.0 * episodes,
-           "eval_success": np.array(success, dtype=float)}
+           "eval_success": np.array(success, dtype=float),
+           "eval_return": np.array([v if v > 0 else -1.0 for v in success]
+                                   if returns is None else returns, dtype=float)}
     return RunResult(f"gpt-100-{seed}", specs_module.GPT_1_QK, 100, 100, seed, log, {})
 
 
 def test_milestones_are_the_first_walk_and_the_first_solve():
     from memrl_core.experiments.results import milestones
 
-    m = milestones(_curve(0, [0, 0, 0.3, 0.5, 1.0, 0.9, 1.0]))
-    assert (m["walks"], m["solves"], m["episodes"]) == (200, 400, 600)
+    m = milestones(_curve(0, [0, 0, 0.3, 0.5, 1.0, 0.9, 1.0],
+                          returns=[-1, 0, 0.3, 0.5, 1.0, 0.9, 1.0]))
+    assert (m["reaches"], m["walks"], m["solves"], m["episodes"]) == (100, 200, 400, 600)
+    # one of 20 episodes a step behind (-1/99 / 20 on the mean): not every one reached J
+    late = milestones(_curve(0, [0, 0, 0.5], returns=[-1, -1 / 99 / 20, 0.5]))
+    assert late["reaches"] == 200
     m = milestones(_curve(1, [0, 0.45, 0.6, 0.5]))
     assert (m["walks"], m["solves"]) == (100, None)  # 0.6 < 0.95: a lucky guess
     assert milestones(_curve(2, [0, 0, 0]))["walks"] is None
@@ -760,11 +770,12 @@ def test_milestone_table_spans_the_seeds_that_got_there():
     runs = [_curve(0, [0, 0.5, 1, 1]), _curve(1, [0, 0, 0.5, 0.5]), _curve(2, [0, 0, 0, 1])]
     res = ExperimentResults(get_experiment("passive-long"), "full", runs, {})
     lines = milestone_table(res).splitlines()
-    # walks at 100, 200, 300; solves at 200 and 300, seed 1 never
-    assert "  T = 100         100-300 (3/3)      200-300 (2/3)" in lines
+    # reaches J and walks at 100, 200, 300; solves at 200 and 300, seed 1 never
+    assert "  T = 100         100-300 (3/3)      100-300 (3/3)      200-300 (2/3)" in lines
     assert "LSTM" not in lines  # no runs of it
     one = ExperimentResults(get_experiment("passive-long"), "full", runs[:1], {})
-    assert "  T = 100             100 (1/1)          200 (1/1)" in milestone_table(one).splitlines()
+    assert "  T = 100             100 (1/1)          100 (1/1)          200 (1/1)" in \
+        milestone_table(one).splitlines()
 
 
 def test_the_cost_order_trains_the_deepest_model_at_the_longest_maze_first():

@@ -133,11 +133,14 @@ def final_table(results: ExperimentResults, metric: str = "eval_success") -> lis
 
 
 def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
-    """When the greedy policy of a Passive T-Maze run first walked the corridor, and when it
-    first solved the task, which needs memory as well.
+    """When the greedy policy of a Passive T-Maze run first reached the junction, first
+    walked the corridor to a goal, and first solved the task, which needs memory as well.
 
-    ``walks``: the episode of the first evaluation with a success above 0 (to end on a goal
-    the agent must step right at each of the ``T - 1`` corridor steps); ``solves``: of the
+    ``reaches``: the episode of the first evaluation with a mean return of 0 or more (every
+    step of the corridor that does not step right costs ``1 / (T - 1)``, and only the last
+    reward is positive: every episode walked to ``J`` and took the last action there);
+    ``walks``: of the first with a success above 0 (to end on a goal the agent must step
+    right at each of the ``T - 1`` corridor steps, then turn); ``solves``: of the
     first at ``solved`` or more (a guess at the junction ends on the goal half of the time, so
     19 of 20 episodes by chance has probability ``21 / 2^20``, about 2e-5); ``None`` where the
     run never did. With ``seed``, ``final`` (the final success) and ``episodes`` (the run's
@@ -149,7 +152,8 @@ def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
     def first(hit: np.ndarray) -> int | None:
         return int(episodes[np.argmax(hit)]) if hit.any() else None
 
-    return {"seed": run.seed, "walks": first(success > 0), "solves": first(success >= solved),
+    return {"seed": run.seed, "reaches": first(run.log["eval_return"] >= 0.0),
+            "walks": first(success > 0), "solves": first(success >= solved),
             "final": final_performance(run.log, "eval_success"),
             "episodes": int(episodes.max())}
 

@@ -327,8 +327,8 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
 
 def milestone_table(results: ExperimentResults, solved: float = 0.95) -> str:
     """The :func:`~.results.milestones` of a Passive T-Maze sweep per arm and ``T``: the
-    episodes at which its seeds first walked the corridor (first and last seed) and first
-    solved the task, with how many of them did each."""
+    episodes at which its seeds first reached the junction, first walked the corridor to a
+    goal (first and last seed) and first solved the task, with how many of them did each."""
     def span(values: list[int | None]) -> str:
         done = sorted(v for v in values if v is not None)
         if not done:
@@ -336,10 +336,10 @@ def milestone_table(results: ExperimentResults, solved: float = 0.95) -> str:
         first_last = str(done[0]) if done[0] == done[-1] else f"{done[0]}-{done[-1]}"
         return f"{first_last} ({len(done)}/{len(values)})"
 
-    lines = [f"{'':12s} {'first walks':>18s} {'first solves':>18s}"]
+    lines = [f"{'':12s} {'first reaches J':>18s} {'first walks':>18s} {'first solves':>18s}"]
     for arm in results.spec.arms:
-        rows = [f"  T = {T:<6d} {span([m['walks'] for m in ms]):>18s} "
-                f"{span([m['solves'] for m in ms]):>18s}"
+        rows = [f"  T = {T:<6d} {span([m['reaches'] for m in ms]):>18s} "
+                f"{span([m['walks'] for m in ms]):>18s} {span([m['solves'] for m in ms]):>18s}"
                 for T in results.Ts
                 if (ms := [milestones(r, solved) for r in results.select(arm, T)])]
         lines += [arm.label, *rows] if rows else []
