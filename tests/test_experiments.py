@@ -964,6 +964,18 @@ def test_the_half_width_update_ablation_makes_four_times_the_updates():
         assert dataclasses.replace(config, updates_per_episode=8) == theirs
 
 
+def test_the_half_width_arithmetic_ablation_is_its_source_in_float32():
+    """Every run of ``passive-long-half-fp32`` is the run of ``passive-long-half`` with its
+    T (200 only) and seed, bfloat16 autocast off and nothing else changed."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
+    runs = get_experiment("passive-long-half-fp32").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == [(200, s) for s in range(5)]
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert theirs.agent["bf16"] is True and "bf16" not in config.agent
+        assert dataclasses.replace(config, agent={**config.agent, "bf16": True}) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""
