@@ -18,6 +18,7 @@ from memrl_core.experiments.junction import (
     credit_text,
     first_step_rows,
     first_step_text,
+    goal_effect_and_rounding,
     junction_outcome,
     junction_readout,
     optimal_history,
@@ -113,6 +114,25 @@ def test_relearn_teaches_a_fresh_agent_without_touching_it_or_the_global_rng():
     assert n is not None and 0 < n <= 400 and n % 20 == 0
     assert all(torch.equal(v, agent.state_dict()[k]) for k, v in before.items())
     assert relearn(agent, PASSIVE, 6, max_updates=400, check_every=20) == n
+
+
+def test_the_goal_effect_is_the_readouts_difference_and_vanishes_without_the_goal():
+    """The goal's effect at J is the largest gap between the two goals' Q-values there (as
+    the float32 readout gives them); with the goal's input weights zeroed the two histories
+    are one input, so it is exactly 0, while bfloat16 still rounds the Q-values."""
+    cfg = TrainConfig(env=PASSIVE, T=8, model=ModelConfig(encoder="gpt", qk_norm=3.0),
+                      num_episodes=1)
+    env = gym.make(PASSIVE, T=8)
+    torch.manual_seed(0)
+    agent = make_agent(cfg, env.observation_space, env.action_space, 8, "cpu")
+    out = junction_readout(agent, PASSIVE, 8)
+    effect, rounding = goal_effect_and_rounding(agent, PASSIVE, 8)
+    gap = max(abs(u - d) for u, d in zip(out["up"]["q"], out["down"]["q"], strict=True))
+    assert effect == pytest.approx(gap, abs=1e-4) and effect > 0.0
+    with torch.no_grad():
+        agent.history.obs_embedder.obs[0].weight[:, 1] = 0.0  # o[1]: the goal's signal
+    effect, rounding = goal_effect_and_rounding(agent, PASSIVE, 8)
+    assert effect == 0.0 and rounding > 0.0
 
 
 @pytest.mark.parametrize("encoder", ["gpt", "lstm"])

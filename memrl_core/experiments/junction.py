@@ -175,6 +175,39 @@ def relearn(agent: SequenceAgent, env_id: str, T: int, max_updates: int = 1000,
     return None
 
 
+@torch.no_grad()
+def goal_effect_and_rounding(agent: SequenceAgent, env_id: str, T: int) -> tuple[float, float]:
+    """At the junction of the optimal history of each goal (:func:`junction_readout`'s
+    inputs): the goal's effect on the Q-values in float32, ``max_a |Q(h^up, a) - Q(h^down,
+    a)|``, and how far bfloat16 autocast moves them, ``max |Q_bf16 - Q_fp32|`` over both
+    goals and every action (dropout off)."""
+    obs, prev, _ = _inputs(agent, env_id, T)
+    agent.eval()
+    q = []
+    for bf16 in (False, True):
+        with autocast(bf16, agent.device):
+            q.append(agent.q(agent.history(obs, prev)).float()[:, -1])
+    return float((q[0][0] - q[0][1]).abs().max()), float((q[1] - q[0]).abs().max())
+
+
+def arithmetic_text(spec: ExperimentSpec, arm: Any) -> str:
+    """:func:`goal_effect_and_rounding` of the freshly initialised agents of ``arm``'s full
+    runs of the T-Maze sweep ``spec``, a line per ``T`` of its grid: the medians over its
+    seeds of the effect and of the rounding, then each seed's effect over its rounding."""
+    seeds = spec.full.seeds
+    lines = [wrap("The goal's effect on the junction's Q-values (float32) and bfloat16's "
+                  "rounding of them, freshly initialised networks:"),
+             f"{'T':>5} {'effect':>8} {'rounding':>9}  effect / rounding, seeds "
+             f"{', '.join(map(str, seeds))}"]
+    for T in spec.full.grid:
+        pairs = [goal_effect_and_rounding(spec.run("full", arm, T, s).build_agent(),
+                                          spec.env, T) for s in seeds]
+        effect, rounding = (float(np.median(v)) for v in zip(*pairs, strict=True))
+        ratios = " ".join(f"{e / r:5.2f}" for e, r in pairs)
+        lines.append(f"{T:5d} {effect:8.1e} {rounding:9.1e}  {ratios}")
+    return "\n".join(lines)
+
+
 def _sig3(x: torch.Tensor) -> float:
     """``x`` to three significant digits (weights of 1e-6 stay visible)."""
     return float(f"{float(x):.3g}")
