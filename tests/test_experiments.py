@@ -966,10 +966,10 @@ def test_the_half_width_update_ablation_makes_four_times_the_updates():
 
 def test_the_half_width_arithmetic_ablation_is_its_source_in_float32():
     """Every run of ``passive-long-half-fp32`` is the run of ``passive-long-half`` with its
-    T (200 only) and seed, bfloat16 autocast off and nothing else changed."""
+    T (200 only) and seed (0 to 2), bfloat16 autocast off and nothing else changed."""
     base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
     runs = get_experiment("passive-long-half-fp32").runs("full")
-    assert sorted((r.T, r.seed) for r in runs) == [(200, s) for s in range(5)]
+    assert sorted((r.T, r.seed) for r in runs) == [(200, s) for s in range(3)]
     for run in runs:
         config, theirs = run.config(), base[(run.T, run.seed)].config()
         assert theirs.agent["bf16"] is True and "bf16" not in config.agent

@@ -47,7 +47,12 @@ from memrl_core.agents.common import SequenceAgent, autocast
 from memrl_core.agents.ddqn import epsilon_schedule
 from memrl_core.envs.tmaze import DOWN, LEFT, UP
 from memrl_core.envs.tmaze_policies import OptimalPolicy
-from memrl_core.experiments.results import ExperimentResults, RunResult, travel_episodes
+from memrl_core.experiments.results import (
+    ExperimentResults,
+    RunResult,
+    milestones,
+    travel_episodes,
+)
 from memrl_core.experiments.specs import ACTIVE, PASSIVE, ExperimentSpec
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
@@ -190,21 +195,30 @@ def goal_effect_and_rounding(agent: SequenceAgent, env_id: str, T: int) -> tuple
     return float((q[0][0] - q[0][1]).abs().max()), float((q[1] - q[0]).abs().max())
 
 
-def arithmetic_text(spec: ExperimentSpec, arm: Any) -> str:
+def arithmetic_text(spec: ExperimentSpec, arm: Any,
+                    results: ExperimentResults | None = None) -> str:
     """:func:`goal_effect_and_rounding` of the freshly initialised agents of ``arm``'s full
     runs of the T-Maze sweep ``spec``, a line per ``T`` of its grid: the medians over its
-    seeds of the effect and of the rounding, then each seed's effect over its rounding."""
+    seeds of the effect and of the rounding, each seed's effect over its rounding and, from
+    ``results`` (the sweep's trained runs), how many of its seeds ended at a success of 0.95
+    or more."""
     seeds = spec.full.seeds
     lines = [wrap("The goal's effect on the junction's Q-values (float32) and bfloat16's "
-                  "rounding of them, freshly initialised networks:"),
+                  "rounding of them, freshly initialised networks"
+                  + (f"; solved: the runs of {results.spec.name} that end at 0.95 or more"
+                     if results is not None else "") + ":"),
              f"{'T':>5} {'effect':>8} {'rounding':>9}  effect / rounding, seeds "
-             f"{', '.join(map(str, seeds))}"]
+             f"{', '.join(map(str, seeds))}" + ("  solved" if results is not None else "")]
     for T in spec.full.grid:
         pairs = [goal_effect_and_rounding(spec.run("full", arm, T, s).build_agent(),
                                           spec.env, T) for s in seeds]
         effect, rounding = (float(np.median(v)) for v in zip(*pairs, strict=True))
-        ratios = " ".join(f"{e / r:5.2f}" for e, r in pairs)
-        lines.append(f"{T:5d} {effect:8.1e} {rounding:9.1e}  {ratios}")
+        line = f"{T:5d} {effect:8.1e} {rounding:9.1e}  " + " ".join(
+            f"{e / r:5.2f}" for e, r in pairs)
+        if results is not None:
+            finals = [milestones(r)["final"] for r in results.select(arm, T)]
+            line += f"  {sum(f >= 0.95 for f in finals)}/{len(finals)}"
+        lines.append(line)
     return "\n".join(lines)
 
 

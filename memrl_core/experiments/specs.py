@@ -58,7 +58,7 @@ episodes; :data:`PASSIVE_LONG_HALF_TARGET` (``passive-long-half-target``) runs i
 ``T = 200`` with the target network's lag per episode at the paper's, and
 :data:`PASSIVE_LONG_HALF_UPDATES` (``passive-long-half-updates``) with four times the
 updates per episode; :data:`PASSIVE_LONG_HALF_FP32` (``passive-long-half-fp32``) trains its
-runs at ``T = 200`` in float32. :data:`ACTIVE_LONG` and
+first 3 seeds at ``T = 200`` in float32. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -564,11 +564,11 @@ PASSIVE_LONG_HALF_FP32 = _tmaze(
     "passive-long-half-fp32",
     "The arithmetic at the longest maze: Passive T-Maze at T = 200, the GPT of "
     "passive-long-half in float32",
-    PASSIVE, (GPT_1_QK,), _k8((200,)),
+    PASSIVE, (GPT_1_QK,), dataclasses.replace(_k8((200,)), seeds=(0, 1, 2)),
     agent=tuple(without_bf16(dict(PASSIVE_LONG_HALF.agent)).items()), label="k8-half-fp32",
     model=PASSIVE_LONG_HALF.model)
 """The ablation of bfloat16 autocast in :data:`PASSIVE_LONG_HALF` where its runs fall short,
-at ``T = 200``: the same runs in float32. :data:`PASSIVE_LONG_FP32` compares the two
+at ``T = 200``: its first 3 seeds in float32. :data:`PASSIVE_LONG_FP32` compares the two
 arithmetics at ``T = 20``, where the goal's share of the junction's attention, about ``1/T``
 at the start, is ten times larger; bfloat16 keeps 8 significant bits, so a share of
 ``1/200`` is close to the rounding of the sums it sits in."""
