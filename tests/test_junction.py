@@ -400,8 +400,8 @@ def test_a_continuation_explores_at_the_final_epsilon_after_its_sources_schedule
 def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving_do():
     """Hand-made readouts at T = 200 of a half-width sweep: GPT runs that remember (below 0.95
     all the same), carry the goal for one goal (attention 0.3 on the oracle: 60 times a uniform
-    row's 1/200), stop and guess, and one that leaves the walk; a run at T = 30 is not
-    counted."""
+    row's 1/200), stop (attention 0.01: twice a uniform row's), guess (0.05: ten times, the
+    least that sees the goal) and one that leaves the walk; a run at T = 30 is not counted."""
     spec = get_experiment("passive-long-half")
 
     def run(arm, T, seed, up, down, success, leaves=(None, None), oracle=0.01, spec=spec):
@@ -415,7 +415,8 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
 
     runs = [run(GPT_1_QK, 200, 0, UP, DOWN, 0.9), run(GPT_1_QK, 200, 1, UP, RIGHT, 0.5,
                                                          oracle=0.3),
-            run(GPT_1_QK, 200, 2, RIGHT, RIGHT, 0.0), run(GPT_1_QK, 200, 3, DOWN, DOWN, 0.5),
+            run(GPT_1_QK, 200, 2, RIGHT, RIGHT, 0.0),
+            run(GPT_1_QK, 200, 3, DOWN, DOWN, 0.5, oracle=0.05),
             run(GPT_1_QK, 200, 4, UP, DOWN, 0.0, leaves=(1, None)),
             run(GPT_1_QK, 30, 0, RIGHT, RIGHT, 0.0)]
     text = outcome_text([ExperimentResults(spec, "full", runs, {})])
@@ -430,7 +431,9 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
         "there (no value at their junction is further than 0.06 from 0), 1 guess, 1 remember "
         "the goal at their end (their final success averages earlier evaluations too) and 1 "
         "turn by the goal for one goal only, with 60 times a uniform row's attention on the "
-        "oracle.")
+        "oracle. Of the 2 that stop or guess, 1 looks at the oracle from the junction with at "
+        "least 10 times a uniform row's attention, and so sees the goal there; the attention "
+        "of the other 1 has not found the oracle.")
     # a sweep that continues another: the source's schedule, then 2000 episodes at 1/T; its
     # long name beside the source's, the columns still in line
     cont = get_experiment("passive-long-half-continued")

@@ -59,6 +59,10 @@ from memrl_core.page import wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
 
 GOALS = {"up": 1.0, "down": -1.0}  # the oracle's signal o_O[1] for G1 (up) and G2 (down)
+SEES_ORACLE = 10
+"""A junction step whose attention on the oracle is at least this many times a uniform row's,
+``1/T``, sees the goal (:func:`outcome_text`): in the committed runs the weight lies either
+within a few times ``1/T`` or near 0.5."""
 
 
 def optimal_history(env_id: str, T: int, goal: float) -> tuple[np.ndarray, np.ndarray]:
@@ -540,7 +544,8 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
     then, for the runs below a final success of 0.95 that walk to ``J``, how many stop there
     (with the largest size of their Q-values at ``J``), guess, and carry the goal there (they
     turn by it, for one goal), and how much of the junction step's attention those put on the
-    oracle, against the ``1/T`` of a uniform row."""
+    oracle, against the ``1/T`` of a uniform row; last, how many of those that stop or guess
+    look at the oracle with at least :data:`SEES_ORACLE` times that."""
     short = {"remembers": "rem", "one goal": "one", "guesses": "guess", "stops": "stop",
              "leaves the walk": "leave", "other": "other"}
     w = max(len(res.spec.name) for res in sweeps) if sweeps else 0  # the widest name
@@ -580,5 +585,17 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
                       "times a uniform row's attention on the oracle")
     text = (f"Of the {_count(len(low), 'run', 'runs')} below 0.95 here, "
             f"{_count(len(walked), 'walks', 'walk')} the corridor to the junction; of those, "
-            + ", ".join(parts[:-1]) + " and " + parts[-1])
-    return "\n".join(lines) + "\n\n" + wrap(text + ".", indent="")
+            + ", ".join(parts[:-1]) + " and " + parts[-1] + ".")
+    stuck = stop + [r for r, k in walked if k == "guesses"]
+    if stuck:
+        see = [r for r in stuck if max(r.meta["junction"][g]["attn_oracle"][0]
+                                       for g in GOALS) * r.T >= SEES_ORACLE]
+        others = len(stuck) - len(see)
+        text += (f" Of the {len(stuck)} that stop or guess, "
+                 f"{_count(len(see), 'looks', 'look') if see else 'none looks'} at the "
+                 f"oracle from the junction with at least {SEES_ORACLE} times a uniform row's "
+                 "attention" + (", and so sees the goal there" if see else "")
+                 + (f"; the attention of the other {others} has not found the oracle"
+                    if see and others else ": their attention has not found it"
+                    if others else "") + ".")
+    return "\n".join(lines) + "\n\n" + wrap(text, indent="")
