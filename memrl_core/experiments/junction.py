@@ -53,7 +53,7 @@ from memrl_core.experiments.results import (
     milestones,
     travel_episodes,
 )
-from memrl_core.experiments.specs import ACTIVE, PASSIVE, ExperimentSpec
+from memrl_core.experiments.specs import ACTIVE, PASSIVE, Arm, ExperimentSpec
 from memrl_core.models.gpt import GPTEncoder
 from memrl_core.page import wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
@@ -199,7 +199,7 @@ def goal_effect_and_rounding(agent: SequenceAgent, env_id: str, T: int) -> tuple
     return float((q[0][0] - q[0][1]).abs().max()), float((q[1] - q[0]).abs().max())
 
 
-def arithmetic_text(spec: ExperimentSpec, arm: Any,
+def arithmetic_text(spec: ExperimentSpec, arm: Arm,
                     results: ExperimentResults | None = None) -> str:
     """:func:`goal_effect_and_rounding` of the freshly initialised agents of ``arm``'s full
     runs of the T-Maze sweep ``spec``, a line per ``T`` of its grid: the medians over its
