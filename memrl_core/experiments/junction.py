@@ -50,7 +50,7 @@ from memrl_core.envs.tmaze_policies import OptimalPolicy
 from memrl_core.experiments.results import (
     ExperimentResults,
     RunResult,
-    milestones,
+    count_solved,
     travel_episodes,
 )
 from memrl_core.experiments.specs import ACTIVE, PASSIVE, Arm, ExperimentSpec
@@ -220,10 +220,16 @@ def arithmetic_text(spec: ExperimentSpec, arm: Arm,
         line = f"{T:5d} {effect:8.1e} {rounding:9.1e}  " + " ".join(
             f"{e / r:5.2f}" for e, r in pairs)
         if results is not None:
-            finals = [milestones(r)["final"] for r in results.select(arm, T)]
-            line += f"  {sum(f >= 0.95 for f in finals)}/{len(finals)}"
+            runs = results.select(arm, T)
+            line += f"  {count_solved(runs)}/{len(runs)}"
         lines.append(line)
     return "\n".join(lines)
+
+
+def _oracle_weight(readout: dict[str, Any]) -> float:
+    """The junction step's first-block attention on the oracle in ``readout``, the larger of
+    the two goals' (a run that remembers needs to look for one goal only)."""
+    return max(readout[g]["attn_oracle"][0] for g in GOALS)
 
 
 def _sig3(x: torch.Tensor) -> float:
@@ -271,7 +277,7 @@ def junction_rows(results: ExperimentResults) -> list[dict[str, Any]]:
         j = r.meta.get("junction")
         if r.arm.encoder != "gpt" or not j:
             continue
-        row = _row(r, j) | {"oracle": max(j[g]["attn_oracle"][0] for g in GOALS),
+        row = _row(r, j) | {"oracle": _oracle_weight(j),
                             "self": min(j[g]["attn_self"][0] for g in GOALS)}
         if "logit_max" in j["up"]:
             row["logit_max"] = max(j[g]["logit_max"][0] for g in GOALS)
@@ -579,8 +585,7 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
                      "success averages earlier evaluations too)")
     parts.append(f"{len(carry)} turn by the goal for one goal only")
     if carry:
-        weights = [max(r.meta["junction"][g]["attn_oracle"][0] for g in GOALS) * r.T
-                   for r in carry]
+        weights = [_oracle_weight(r.meta["junction"]) * r.T for r in carry]
         parts[-1] += (f", with {_span([round(w) for w in weights]).replace('-', ' to ')} "
                       "times a uniform row's attention on the oracle")
     text = (f"Of the {_count(len(low), 'run', 'runs')} below 0.95 here, "
@@ -588,8 +593,7 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
             + ", ".join(parts[:-1]) + " and " + parts[-1] + ".")
     stuck = stop + [r for r, k in walked if k == "guesses"]
     if stuck:
-        see = [r for r in stuck if max(r.meta["junction"][g]["attn_oracle"][0]
-                                       for g in GOALS) * r.T >= SEES_ORACLE]
+        see = [r for r in stuck if _oracle_weight(r.meta["junction"]) * r.T >= SEES_ORACLE]
         others = len(stuck) - len(see)
         text += (f" Of the {len(stuck)} that stop or guess, "
                  f"{_count(len(see), 'looks', 'look') if see else 'none looks'} at the "

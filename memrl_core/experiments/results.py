@@ -19,6 +19,7 @@ seeds and its 95% confidence interval (:func:`memrl_core.stats.mean_ci95`).
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -130,6 +131,12 @@ def final_table(results: ExperimentResults, metric: str = "eval_success") -> lis
                          "mean": float(mean),
                          "ci95": float(half), "values": values})
     return rows
+
+
+def count_solved(runs: Sequence[RunResult], solved: float = 0.95) -> int:
+    """How many of ``runs`` end at a final success (:func:`milestones`) of ``solved`` or
+    more."""
+    return sum(milestones(r)["final"] >= solved for r in runs)
 
 
 def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
