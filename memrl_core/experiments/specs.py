@@ -58,7 +58,9 @@ episodes; :data:`PASSIVE_LONG_HALF_TARGET` (``passive-long-half-target``) runs i
 ``T = 200`` with the target network's lag per episode at the paper's, and
 :data:`PASSIVE_LONG_HALF_UPDATES` (``passive-long-half-updates``) with four times the
 updates per episode; :data:`PASSIVE_LONG_HALF_FP32` (``passive-long-half-fp32``) trains its
-first 3 seeds at ``T = 200`` in float32. :data:`ACTIVE_LONG` and
+first 3 seeds at ``T = 200`` in float32, and
+:data:`PASSIVE_LONG_HALF_FP32_CONTINUED` (``passive-long-half-fp32-continued``) trains them
+on to the paper's 8000 episodes. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -572,6 +574,19 @@ at ``T = 200``: its first 3 seeds in float32. :data:`PASSIVE_LONG_FP32` compares
 arithmetics at ``T = 20``, where the goal's share of the junction's attention, about ``1/T``
 at the start, is ten times larger; bfloat16 keeps 8 significant bits, so a share of
 ``1/200`` is close to the rounding of the sums it sits in."""
+PASSIVE_LONG_HALF_FP32_CONTINUED = dataclasses.replace(
+    _tmaze("passive-long-half-fp32-continued",
+           "The paper's episodes at the longest maze: the runs of passive-long-half-fp32 "
+           "continued from 2000 to 8000 episodes",
+           PASSIVE, (GPT_1_QK,), dataclasses.replace(PASSIVE_LONG_HALF_FP32.full,
+                                                     num_episodes=8000),
+           agent=PASSIVE_LONG_HALF_FP32.agent, label="k8-half-fp32-cont",
+           model=PASSIVE_LONG_HALF.model),
+    quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long-half-fp32")
+"""The budget test at the paper's episodes (Table 4: 8000): the runs of
+:data:`PASSIVE_LONG_HALF_FP32`, all of which ended below 0.95 at ``T = 200``, trained on at the
+same protocol, epsilon staying at ``1/T``, to four times their episodes. The paper's epsilon
+decays over its first 800 episodes; here it decayed over the source's first 200."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -720,6 +735,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF_TARGET,
     PASSIVE_LONG_HALF_UPDATES,
     PASSIVE_LONG_HALF_FP32,
+    PASSIVE_LONG_HALF_FP32_CONTINUED,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
