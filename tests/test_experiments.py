@@ -976,6 +976,23 @@ def test_the_half_width_arithmetic_ablation_is_its_source_in_float32():
         assert dataclasses.replace(config, agent={**config.agent, "bf16": True}) == theirs
 
 
+def test_the_float32_continuation_trains_each_float32_run_on_to_the_papers_episodes():
+    """``passive-long-half-fp32-continued`` continues every run of ``passive-long-half-fp32``
+    (each ended below 0.95) with its own T and seed, to the paper's 8000 episodes of Passive
+    T-Maze (Table 5), and nothing else changes; epsilon, which decays over a tenth of the
+    episodes (Table 4), has reached its final 1/T within the source's 2000."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half-fp32").runs("full")}
+    runs = get_experiment("passive-long-half-fp32-continued").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == sorted(base)
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert run.source.run_id == base[(run.T, run.seed)].run_id
+        assert (config.num_episodes, theirs.num_episodes) == (8000, 2000)
+        assert config.agent_config().epsilon_fraction == 0.1
+        assert 0.1 * config.num_episodes <= theirs.num_episodes
+        assert dataclasses.replace(config, num_episodes=2000) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""

@@ -583,7 +583,7 @@ PASSIVE_LONG_HALF_FP32_CONTINUED = dataclasses.replace(
            agent=PASSIVE_LONG_HALF_FP32.agent, label="k8-half-fp32-cont",
            model=PASSIVE_LONG_HALF.model),
     quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long-half-fp32")
-"""The budget test at the paper's episodes (Table 4: 8000): the runs of
+"""The budget test at the paper's episodes (Table 5: 8000 for Passive T-Maze): the runs of
 :data:`PASSIVE_LONG_HALF_FP32`, all of which ended below 0.95 at ``T = 200``, trained on at the
 same protocol, epsilon staying at ``1/T``, to four times their episodes. The paper's epsilon
 decays over its first 800 episodes; here it decayed over the source's first 200."""
