@@ -163,7 +163,8 @@ def _write_passive(root: Path, success: dict[tuple[Arm, int], float],
                    name: str = "passive-tmaze", seeds: tuple[int, ...] = (0, 1)) -> None:
     """A results folder of ``name`` under ``root`` with ``seeds`` of each (arm, T) in
     ``success``, every evaluation at that success rate (so the final value is that rate); a
-    continuation's runs name the runs they continue."""
+    continuation's runs name the runs they continue and begin with their rows, which must be
+    under ``root`` already."""
     spec = get_experiment(name)
     folder = root / spec.name
     folder.mkdir(parents=True)
@@ -174,10 +175,14 @@ def _write_passive(root: Path, success: dict[tuple[Arm, int], float],
             continue
         runs[run.run_id] = {"config": dataclasses.asdict(run.config()),
                             **({"continues": run.source.run_id} if run.source else {})}
+        head = []
+        if run.source:
+            with open(root / spec.continues / f"{run.source.run_id}.csv", newline="") as f:
+                head = list(csv.reader(f))[1:]
         with open(folder / f"{run.run_id}.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["env_steps", "eval_success", "eval_return"])
-            w.writerows([[100, rate, rate], [200, rate, rate]])
+            w.writerows(head + [[100 * (len(head) + i), rate, rate] for i in (1, 2)])
     (folder / "runs.json").write_text(json.dumps({"budget": "full", "runs": runs}))
 
 
@@ -244,6 +249,14 @@ def test_a_continued_sweeps_claim_is_judged_with_its_runs_in_their_sources_place
     with pytest.raises(ValueError, match="passive-long does not continue passive-long-half"):
         with_continuations(merged, dataclasses.replace(merged, spec=get_experiment(
             "passive-long")))
+    # the same seeds trained again (another CPU rounds differently): not the runs continued
+    again = tmp_path / "trained-again"
+    _write_passive(again, {(qk, 200): 0.5}, "passive-long-half", (0, 1, 2))
+    with pytest.raises(ValueError, match="passive-k8-half-cont-T200-gpt-1l1h-qk3-s0 in "
+                       "passive-long-half-continued does not begin with the log of "
+                       "passive-k8-half-T200-gpt-1l1h-qk3-s0 in passive-long-half"):
+        with_continuations(load_results("passive-long-half", root=again),
+                           load_results("passive-long-half-continued", root=tmp_path))
 
 
 def test_table1_finding_counts_comparisons():

@@ -306,13 +306,31 @@ def with_continuations(base: ExperimentResults, more: ExperimentResults) -> Expe
     """``base`` with each run that a run of ``more`` continues (its ``meta["continues"]``)
     replaced by that continuation: the sweep of ``base`` where every run that ``more`` trained
     on ends at its larger budget. Raises ``ValueError`` if ``more`` does not continue
-    ``base``'s experiment."""
+    ``base``'s experiment, or if a continuation's log does not begin with the log of the run
+    in ``base`` that it continues: its source was trained again (on another kind of CPU the
+    same seed rounds differently and parts within a few hundred updates), and ``base`` holds
+    the other training; :func:`~.runner.refresh` rewrites ``base`` from the run folders that
+    were continued."""
     if more.spec.continues != base.spec.name:
         raise ValueError(f"{more.spec.name} does not continue {base.spec.name} (it continues "
                          f"{more.spec.continues or 'nothing'})")
     later = {r.meta["continues"]: r for r in more.runs}
+    for run in base.runs:
+        if run.run_id in later and not _begins_with(later[run.run_id].log, run.log):
+            raise ValueError(f"{later[run.run_id].run_id} in {more.spec.name} does not begin "
+                             f"with the log of {run.run_id} in {base.spec.name}: it continues "
+                             "another training of that run; rewrite those results from "
+                             "the run folders it continued (experiments.runner.refresh)")
     return ExperimentResults(base.spec, base.budget,
                              [later.get(r.run_id, r) for r in base.runs], base.meta)
+
+
+def _begins_with(log: dict[str, np.ndarray], head: dict[str, np.ndarray]) -> bool:
+    """Whether the rows of ``log`` begin with those of ``head``, in every column but the wall
+    clock's."""
+    n = len(next(iter(head.values())))
+    return all(len(log.get(k, ())) >= n and np.array_equal(log[k][:n], v, equal_nan=True)
+               for k, v in head.items() if k != "wall_s")
 
 
 def schedule(config: TrainConfig) -> str:
