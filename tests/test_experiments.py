@@ -572,6 +572,34 @@ def test_milestones_are_the_first_walk_and_the_first_solve():
         milestones(_curve(0, [0]), solved=0.5)
 
 
+def test_solved_spells_are_the_stretches_of_evaluations_at_the_threshold():
+    from memrl_core.experiments.results import solved_spells
+
+    # evaluations every 100 episodes: at 0.95 or more at 100-200, 400 and 600-700
+    run = _curve(0, [0, 1, 1, 0.5, 1, 0.9, 1, 1])
+    assert solved_spells(run) == [(100, 200), (400, 400), (600, 700)]
+    assert solved_spells(run, solved=0.9) == [(100, 200), (400, 700)]
+    assert solved_spells(_curve(1, [0, 0.5, 0.9])) == []
+    with pytest.raises(ValueError, match=r"solved must be in \(0.5, 1\]"):
+        solved_spells(run, solved=0.4)
+
+
+def test_kept_text_counts_the_evaluations_held_after_the_first_solve():
+    from memrl_core.experiments.verdicts import kept_text
+
+    lost = _curve(0, [0, 1, 1, 0.5, 1, 0.9, 1, 1])  # from 100 on: 5 of 7 at 0.95+
+    kept = _curve(1, [0, 0.5, 1, 1])  # from 200 on: 2 of 2
+    never = _curve(2, [0, 0.5])
+    text = " ".join(kept_text([never, kept, lost], width=1000).split())
+    assert ("seed 0: first at 0.95 or more at episode 100; there at 5 of the 7 "
+            "evaluations from then on, in 3 spells, the longest 100-200") in text
+    assert "seed 1: first at 0.95 or more at episode 200; there at 2 of the 2" in text
+    assert "in 1 spell, the longest 200-300" in text
+    assert "seed 2: never at 0.95 or more in its 100 episodes" in text
+    assert text.endswith("1 of the 2 runs that reached 0.95 fell below it again.")
+    assert "fell below" not in kept_text([never])
+
+
 def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_solved():
     from memrl_core.experiments.verdicts import budget_text
 

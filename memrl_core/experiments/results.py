@@ -165,6 +165,26 @@ def milestones(run: RunResult, solved: float = 0.95) -> dict[str, Any]:
             "episodes": int(episodes.max())}
 
 
+def solved_spells(run: RunResult, solved: float = 0.95) -> list[tuple[int, int]]:
+    """The spells in which a run held the task solved: each longest stretch of consecutive
+    evaluations at a success of ``solved`` or more, as the episodes of its first and last
+    evaluation, in order. A run that solves the task and keeps it has one spell, ending at its
+    last evaluation; a run that solves it and loses it again has a spell that ends before."""
+    if not 0.5 < solved <= 1.0:
+        raise ValueError(f"solved must be in (0.5, 1], got {solved}")
+    hit = np.asarray(run.log["eval_success"], dtype=float) >= solved
+    episodes = run.log["episodes"]
+    spells, start = [], None
+    for i, h in enumerate(hit):
+        if h and start is None:
+            start = i
+        if start is not None and (not h or i == len(hit) - 1):
+            end = i if h else i - 1
+            spells.append((int(episodes[start]), int(episodes[end])))
+            start = None
+    return spells
+
+
 def q_bound(T: int, gamma: float) -> float:
     """The largest mean of ``Q(h_t, a_t)`` over the ``T`` steps of a T-Maze episode that any
     policy can have. Every reward is at most 0 but the last, ``r_T <= 1``, so

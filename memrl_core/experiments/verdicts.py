@@ -45,6 +45,7 @@ from memrl_core.experiments.results import (
     overestimate,
     peak,
     run_bound,
+    solved_spells,
     with_continuations,
 )
 from memrl_core.experiments.specs import (
@@ -398,6 +399,38 @@ def budget_text(runs: Sequence[RunResult], continued: Sequence[RunResult] = (),
                         c["final"] >= solved for c in on) else
                     f"More episodes do not bring every run that fell short to {solved:g}.")
     return "\n".join(lines) + "\n\n" + textwrap.fill(" ".join(text), width)
+
+
+def kept_text(runs: Sequence[RunResult], solved: float = 0.95, width: int = 76) -> str:
+    """Whether the Passive T-Maze runs that solved the task kept it solved: per seed, from its
+    first evaluation at ``solved`` or more on, how many of its evaluations held it there, in
+    how many spells (:func:`~.results.solved_spells`), the longest, and its final success;
+    then how many of the runs that solved it fell below ``solved`` again."""
+    lines, lost, solvers = [], 0, 0
+    for r in sorted(runs, key=lambda r: r.seed):
+        spells = solved_spells(r, solved)
+        final = milestones(r, solved)["final"]
+        if not spells:
+            lines.append(textwrap.fill(
+                f"seed {r.seed}: never at {solved:g} or more in its "
+                f"{int(r.log['episodes'].max())} episodes; ends at {final:.2f}.", width))
+            continue
+        solvers += 1
+        episodes = r.log["episodes"]
+        after = np.asarray(r.log["eval_success"])[episodes >= spells[0][0]]
+        held = int((after >= solved).sum())
+        lost += held < after.size
+        a, b = max(spells, key=lambda s: s[1] - s[0])
+        lines.append(textwrap.fill(
+            f"seed {r.seed}: first at {solved:g} or more at episode {spells[0][0]}; there "
+            f"at {held} of the {after.size} evaluations from then on, in "
+            f"{len(spells)} spell{'s' if len(spells) > 1 else ''}, the longest "
+            f"{a}-{b}; ends at {final:.2f}.", width, subsequent_indent="  "))
+    if solvers:
+        lines.append(textwrap.fill(
+            f"{lost} of the {solvers} runs that reached {solved:g} fell below it again.",
+            width))
+    return "\n".join(lines)
 
 
 def _run_table(header: str, rows: Sequence[tuple[str, str]], width: int) -> list[str]:
