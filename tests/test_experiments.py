@@ -1021,6 +1021,23 @@ def test_the_float32_continuation_trains_each_float32_run_on_to_the_papers_episo
         assert dataclasses.replace(config, num_episodes=2000) == theirs
 
 
+def test_the_learning_rate_sweep_is_the_float32_run_at_the_papers_rate_and_episodes():
+    """Every run of ``passive-long-half-fp32-lr`` is the run of ``passive-long-half-fp32``
+    with its T and seed at the paper's learning rate 3e-4 (Table 4) and 8000 episodes
+    (Table 5), epsilon decaying over a tenth of them (Table 4: 800), under its own ids."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half-fp32").runs("full")}
+    runs = get_experiment("passive-long-half-fp32-lr").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == sorted(base)
+    assert not {r.run_id for r in runs} & {r.run_id for r in base.values()}
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert run.source is None and "bf16" not in config.agent
+        agent = config.agent_config()
+        assert (agent.lr, theirs.agent_config().lr) == (3e-4, 1e-3)
+        assert agent.epsilon_fraction * config.num_episodes == pytest.approx(800)
+        assert dataclasses.replace(config, num_episodes=2000, agent=theirs.agent) == theirs
+
+
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():
     """Tables 2 to 4: LSTM embeddings 32 and 16, GPT embeddings 64 and 64, width 128, Q head
     (256, 256). The runs at those sizes say nothing; the half-width runs say theirs."""

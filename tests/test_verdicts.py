@@ -203,7 +203,7 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     passive, longer = chapter6[:3], chapter6[3:]
     # the LSTM's fall (T >= 250) and GPT's lead (T >= 500) speak of lengths beyond T = 20
     assert [f.word for f in passive] == [REPRODUCED, UNTESTED, UNTESTED]
-    assert len(longer) == 10 and all(f.word == UNTESTED for f in longer)
+    assert len(longer) == 11 and all(f.word == UNTESTED for f in longer)
     assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 20"
     assert passive[1].reason == passive[2].reason == ("no tested length in the claim's "
                                                       "range (ours: T = 20)")

@@ -60,7 +60,9 @@ episodes; :data:`PASSIVE_LONG_HALF_TARGET` (``passive-long-half-target``) runs i
 updates per episode; :data:`PASSIVE_LONG_HALF_FP32` (``passive-long-half-fp32``) trains its
 first 3 seeds at ``T = 200`` in float32, and
 :data:`PASSIVE_LONG_HALF_FP32_CONTINUED` (``passive-long-half-fp32-continued``) trains them
-on to the paper's 8000 episodes. :data:`ACTIVE_LONG` and
+on to the paper's 8000 episodes, and :data:`PASSIVE_LONG_HALF_FP32_LR`
+(``passive-long-half-fp32-lr``) trains them from the start for 8000 episodes at the paper's
+learning rate. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -587,6 +589,19 @@ PASSIVE_LONG_HALF_FP32_CONTINUED = dataclasses.replace(
 :data:`PASSIVE_LONG_HALF_FP32`, all of which ended below 0.95 at ``T = 200``, trained on at the
 same protocol, epsilon staying at ``1/T``, to four times their episodes. The paper's epsilon
 decays over its first 800 episodes; here it decayed over the source's first 200."""
+PASSIVE_LONG_HALF_FP32_LR = _tmaze(
+    "passive-long-half-fp32-lr",
+    "The paper's learning rate and episodes at the longest maze: Passive T-Maze at T = 200, "
+    "the GPT of passive-long-half-fp32 at learning rate 3e-4 for 8000 episodes",
+    PASSIVE, (GPT_1_QK,), dataclasses.replace(PASSIVE_LONG_HALF_FP32.full, num_episodes=8000),
+    agent=tuple({**dict(PASSIVE_LONG_HALF_FP32.agent), "lr": 3e-4}.items()),
+    label="k8-half-fp32-lr3e-4-e8k", model=PASSIVE_LONG_HALF.model)
+"""The runs of :data:`PASSIVE_LONG_HALF_FP32_CONTINUED` solved ``T = 200`` within the paper's
+8000 episodes and fell back while the final reward's value was still travelling down the
+corridor; this sweep trains the same float32 GPT from the start at the paper's learning rate
+3e-4 (Table 4) for the paper's 8000 episodes (Table 5), so that each update moves the corridor's
+values less while they travel. Epsilon decays over a tenth of the episodes, as in the paper:
+over 800, where the continued runs' decayed over their sources' first 200."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -736,6 +751,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF_UPDATES,
     PASSIVE_LONG_HALF_FP32,
     PASSIVE_LONG_HALF_FP32_CONTINUED,
+    PASSIVE_LONG_HALF_FP32_LR,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
