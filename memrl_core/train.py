@@ -8,6 +8,8 @@
   ``metrics`` (means since the previous row; ``nan`` in the row before any update);
 * ``checkpoint.pt``: everything the run needs to go on, and its config, written after every
   evaluation;
+* ``cpu_s.json``: ``{"cpu_s": the process CPU seconds of the training so far}``, the count
+  that the checkpoint holds, written after it: a kill loses only the CPU of the work it loses;
 * ``done``: an empty marker, last;
 * ``.lock``: held (``flock``) by the one process that trains the folder.
 
@@ -268,6 +270,22 @@ def read_log(run_dir: str | Path) -> list[dict[str, float]]:
             return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
         except (TypeError, ValueError, csv.Error) as e:
             raise RunDirError(f"{path} is damaged ({e})") from None
+
+
+CPU_FILE = "cpu_s.json"
+
+
+def read_cpu_s(run_dir: Path) -> float | None:
+    """The CPU seconds in ``run_dir/cpu_s.json`` (``None`` if there is no such file); a
+    :class:`RunDirError` naming the file if it is damaged."""
+    path = run_dir / CPU_FILE
+    if not path.exists():
+        return None
+    value = read_json(path)
+    cpu_s = value.get("cpu_s") if isinstance(value, dict) else None
+    if isinstance(cpu_s, bool) or not isinstance(cpu_s, int | float):
+        raise RunDirError(f"{path} is damaged (no number \"cpu_s\"); restore or delete it")
+    return float(cpu_s)
 
 
 def read_json(path: Path) -> Any:
@@ -579,6 +597,7 @@ def continue_run(source_dir: str | Path, config: TrainConfig, run_dir: str | Pat
     with run_dir_lock(run_dir):
         state = torch.load(source_dir / "checkpoint.pt", map_location="cpu", weights_only=False)
         state["config"] = dataclasses.asdict(config)
+        state.setdefault("cpu_s", read_cpu_s(source_dir) or 0.0)
         atomic_write(run_dir / "checkpoint.pt", lambda p: torch.save(state, p))
         log = (source_dir / "log.csv").read_bytes()
         atomic_write(run_dir / "log.csv", lambda p: p.write_bytes(log))
@@ -606,7 +625,7 @@ class _Run:
         self.metrics = self.agent.metrics
         self.episodes = self.env_steps = self.updates = self.rounds = 0
         self.credit = 0.0  # updates owed to the steps collected
-        self.wall = 0.0
+        self.wall = self.cpu = 0.0  # training wall and process CPU seconds, over all calls
         self.rows: list[dict[str, float]] = []
         self.sums: dict[str, float] = {}
         self.counts: dict[str, int] = {}
@@ -620,7 +639,8 @@ class _Run:
                 "counters": (self.episodes, self.env_steps, self.updates, self.rounds,
                              self.credit, self.wall),
                 "rows": self.rows, "sums": self.sums, "counts": self.counts,
-                "train_returns": self.train_returns, "config": dataclasses.asdict(self.cfg)}
+                "train_returns": self.train_returns, "cpu_s": self.cpu,
+                "config": dataclasses.asdict(self.cfg)}
 
     def load(self, s: dict[str, Any]) -> None:
         self.agent.load_full_state_dict(s["agent"])
@@ -633,9 +653,13 @@ class _Run:
          self.wall) = s["counters"]
         self.rows, self.sums, self.counts = s["rows"], s["sums"], s["counts"]
         self.train_returns = s["train_returns"]
+        # a checkpoint written before the count was kept: the CPU of the calls that returned
+        self.cpu = s["cpu_s"] if "cpu_s" in s else read_cpu_s(self.run_dir) or 0.0
 
     def checkpoint(self) -> None:
         atomic_write(self.run_dir / "checkpoint.pt", lambda p: torch.save(self.state(), p))
+        text = json.dumps({"cpu_s": self.cpu})
+        atomic_write(self.run_dir / CPU_FILE, lambda p: p.write_text(text))
 
     def write_log(self) -> None:
         cols = [*LOG_COLUMNS, *self.metrics]
@@ -718,9 +742,10 @@ class _Run:
         if state is not None:
             self.load(state)
         else:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             self.evaluate()
             self.wall += time.perf_counter() - t0
+            self.cpu += time.process_time() - c0
             self.checkpoint()
         self.write_log()  # drops any row written after the checkpoint by a killed run
         total = self.cfg.num_episodes or None
@@ -728,13 +753,14 @@ class _Run:
                    desc=f"{self.cfg.algo}/{self.cfg.model.encoder} seed {self.cfg.seed}")
         try:
             while not self.finished():
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 before = self.episodes
                 self.collect_and_update()
                 due = self.episodes % self.cfg.eval_every == 0 or self.finished()
                 if due:
                     self.evaluate()
                 self.wall += time.perf_counter() - t0
+                self.cpu += time.process_time() - c0
                 bar.update(self.episodes - before)
                 if due:
                     self.rows[-1]["wall_s"] = self.wall

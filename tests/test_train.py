@@ -14,11 +14,13 @@ import torch
 
 from memrl_core.agents import DDQN, NonFiniteError
 from memrl_core.train import (
+    CPU_FILE,
     LOG_COLUMNS,
     RunDirError,
     TrainConfig,
     _Run,
     atomic_write,
+    read_cpu_s,
     read_log,
     train,
 )
@@ -307,34 +309,59 @@ def test_checkpoints_and_logs_are_flushed_to_disk(tmp_path, monkeypatch):
     assert len(synced) >= 2 * 5
 
 
+def test_the_cpu_seconds_of_a_killed_call_are_kept_with_its_checkpoint(tmp_path, monkeypatch):
+    """A call killed after its second checkpoint leaves the CPU count of that checkpoint in
+    cpu_s.json: more than 0, at most the CPU this process spent in the call; the resumed call
+    adds to it, and the count ends at the checkpoint's."""
+    cfg = small(num_episodes=48)  # checkpoints at episodes 0, 16, 32, 48
+    real_checkpoint, made = _Run.checkpoint, []
+
+    def killed_after_two(self):
+        if len(made) == 2:
+            raise KeyboardInterrupt
+        real_checkpoint(self)
+        made.append(self.episodes)
+
+    monkeypatch.setattr(_Run, "checkpoint", killed_after_two)
+    c0 = time.process_time()
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, tmp_path, progress=False)
+    spent = time.process_time() - c0
+    monkeypatch.undo()
+    assert made == [0, 16] and not (tmp_path / "done").exists()
+    killed = read_cpu_s(tmp_path)
+    assert 0 < killed <= spent
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=False)["cpu_s"] == killed
+    train(cfg, tmp_path, progress=False)
+    total = read_cpu_s(tmp_path)
+    assert total > killed
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=False)["cpu_s"] == total
+
+
 def test_a_torn_write_of_cpu_s_json_leaves_the_old_file(tmp_path, monkeypatch):
-    from memrl_core.experiments.runner import CPU_FILE, train_run
+    cfg = small(num_episodes=48)
+    real_write_text, writes = Path.write_text, []
 
-    cfg = small(num_episodes=16)
-    train_run(dataclasses.asdict(cfg), str(tmp_path))
-    before = (tmp_path / CPU_FILE).read_text()
-    real_write_text = Path.write_text
-
-    def torn(self: Path, text: str, *args, **kwargs):  # a kill half-way through the write
-        real_write_text(self, text[: len(text) // 2], *args, **kwargs)
-        raise KeyboardInterrupt
+    def torn(self: Path, text: str, *args, **kwargs):  # a kill half-way through the 2nd
+        writes.append(text)
+        if len(writes) == 3:  # config.json, then cpu_s.json at episodes 0 and 16
+            real_write_text(self, text[: len(text) // 2], *args, **kwargs)
+            raise KeyboardInterrupt
+        return real_write_text(self, text, *args, **kwargs)
 
     monkeypatch.setattr(Path, "write_text", torn)
     with pytest.raises(KeyboardInterrupt):
-        train_run(dataclasses.asdict(cfg), str(tmp_path))
+        train(cfg, tmp_path, progress=False)
     monkeypatch.undo()
-    assert (tmp_path / CPU_FILE).read_text() == before
+    assert json.loads((tmp_path / CPU_FILE).read_text()) == json.loads(writes[1])
     assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_a_damaged_cpu_s_json_is_named(tmp_path):
-    from memrl_core.experiments.runner import CPU_FILE, train_run
-
-    cfg = small(num_episodes=16)
-    train_run(dataclasses.asdict(cfg), str(tmp_path))
+    train(small(num_episodes=16), tmp_path, progress=False)
     (tmp_path / CPU_FILE).write_text('{"cpu_s": 1.0')
     with pytest.raises(RunDirError, match=f"{tmp_path / CPU_FILE} is damaged"):
-        train_run(dataclasses.asdict(cfg), str(tmp_path))
+        read_cpu_s(tmp_path)
 
 
 def test_a_checkpoint_saved_on_cuda_resumes_on_a_cpu_only_machine(tmp_path, monkeypatch):

@@ -7,8 +7,9 @@ Layout (committed for the ``full`` budget; ``quick`` results go under the ignore
                                          "total_wall_s", "total_cpu_s"}
 
 where each run's ``meta`` holds its config, seed, versions, hardware, ``wall_s`` (training wall
-time, from the run's log; it survives interruptions) and ``cpu_s`` (process CPU time of the
-invocations that ran to the end of a training call; a killed call's share is not counted).
+time, from the run's log; it survives interruptions) and ``cpu_s`` (its process CPU time, kept
+at each checkpoint as well; a run whose calls were killed before that count was kept holds only
+the CPU of the calls that returned).
 
 The protocol of the paper (App. D, "Plotting details"): the **final performance** of a run is
 the mean of its evaluations during the last 5% of its interactions, i.e. the rows whose

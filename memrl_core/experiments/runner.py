@@ -65,6 +65,7 @@ from memrl_core.train import (
     atomic_write,
     check_run_dir,
     continue_run,
+    read_cpu_s,
     read_json,
     read_log,
     run_dir_lock,
@@ -72,29 +73,14 @@ from memrl_core.train import (
     train,
 )
 
-CPU_FILE = "cpu_s.json"
-
-
-def read_cpu_s(run_dir: Path) -> float | None:
-    """The CPU seconds in ``run_dir/cpu_s.json`` (``None`` if there is no such file); a
-    :class:`RunDirError` naming the file if it is damaged."""
-    path = run_dir / CPU_FILE
-    if not path.exists():
-        return None
-    value = read_json(path)
-    cpu_s = value.get("cpu_s") if isinstance(value, dict) else None
-    if isinstance(cpu_s, bool) or not isinstance(cpu_s, int | float):
-        raise RunDirError(f"{path} is damaged (no number \"cpu_s\"); restore or delete it")
-    return float(cpu_s)
-
 
 def train_run(config: dict[str, Any], run_dir: str,
               source: tuple[dict[str, Any], str] | None = None) -> float:
-    """Train (or resume) one run in this process; return the CPU seconds it used here, also
-    added to ``run_dir/cpu_s.json`` (summed over the calls that returned). A run that
-    continues another (``source``: that run's config and folder) starts, when its folder is
-    new, from the finished source, which is trained first if it is not (its CPU seconds are
-    its own).
+    """Train (or resume) one run in this process; return the CPU seconds it used here (the
+    run's count over all its calls is its ``cpu_s.json``, :func:`~memrl_core.train.train`). A
+    run that continues another (``source``: that run's config and folder) starts, when its
+    folder is new, from the finished source, which is trained first if it is not; like its
+    wall time, its CPU count then includes the source's.
 
     The run folder's lock (:func:`~memrl_core.train.run_dir_lock`) is awaited, not refused: a
     worker left over from a killed ``reproduce`` finishes the run first."""
@@ -106,10 +92,7 @@ def train_run(config: dict[str, Any], run_dir: str,
             continue_run(source[1], TrainConfig.from_json(config), folder)
         t0 = time.process_time()
         train(TrainConfig.from_json(config), folder, progress=False)
-        used = time.process_time() - t0
-        total = (read_cpu_s(folder) or 0.0) + used
-        atomic_write(folder / CPU_FILE, lambda p: p.write_text(json.dumps({"cpu_s": total})))
-    return used
+    return time.process_time() - t0
 
 
 def _run_meta(run: RunSpec, run_dir: Path) -> dict[str, Any]:
