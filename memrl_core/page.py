@@ -12,11 +12,25 @@ at most 680 px: drawn at the column's width, never scaled down.
 from __future__ import annotations
 
 import textwrap
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 TEXT_COLUMNS = 76
 """Characters per line of printed text and of code that show whole in the column."""
+
+def row_table(title: str, header: str, rows: Sequence[tuple[str, str]], width: int = TEXT_COLUMNS,
+              min_name: int = 0) -> list[str]:
+    """The lines of a table with a row per item: its name, then its cells (``title`` heads the
+    names, ``header`` the cells), the names in a column at least ``min_name`` wide. Where the
+    longest name leaves the cells no room within ``width``, each name stands on a line of its
+    own above its cells."""
+    column = max([min_name, len(title), *(len(name) for name, _ in rows)])
+    if column + 1 + len(header) <= width:
+        return [f"{title:{column}s} {header}",
+                *(f"{name:{column}s} {cells}" for name, cells in rows)]
+    return [*([title] if title else []), f"  {header}",
+            *(line for name, cells in rows for line in (name, f"  {cells}"))]
+
 
 FIGURE_DPI = 100
 """The dots per inch of an inline figure (and of a precomputed figure in a widget)."""

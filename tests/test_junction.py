@@ -441,6 +441,9 @@ def test_outcome_text_counts_the_gpt_runs_at_long_T_and_what_those_below_solving
     table = outcome_text([ExperimentResults(spec, "full", runs[:1], {}),
                           ExperimentResults(cont, "full", [guess], {})]).split("\n\n")[0]
     more = 2000 * (1 - 0.75 / 200) ** 199 / (8 * 200)
-    assert float(table.splitlines()[2].split()[-1]) == pytest.approx(explored + more,
-                                                                      abs=0.005)
-    assert len({len(line) for line in table.splitlines()}) == 1
+    lines = table.splitlines()
+    assert float(lines[-1].split()[-1]) == pytest.approx(explored + more, abs=0.005)
+    # 27 characters of name and 51 of cells do not fit in 76: each name above its cells
+    assert lines[1::2] == [spec.name, cont.name]
+    assert len({len(line) for line in lines[::2]}) == 1
+    assert max(map(len, lines)) <= 76

@@ -163,3 +163,16 @@ def test_frames_keep_one_scale_on_a_shared_canvas():
         frames_figure([large], ["large"], canvas=(10, 100))
     with pytest.raises(ValueError, match="ncols must be an integer >= 1"):
         frames_figure([small], ["small"], ncols=0)
+
+
+def test_row_table_puts_each_name_above_its_cells_only_where_they_do_not_fit():
+    from memrl_core.page import row_table
+
+    rows = [("a", "1  2"), ("bbb", "3  4")]
+    assert row_table("run", "x  y", rows, width=20) == ["run x  y", "a   1  2", "bbb 3  4"]
+    assert row_table("", "x  y", rows, width=20, min_name=5) == [
+        "      x  y", "a     1  2", "bbb   3  4"]
+    # 3 + 1 + 4 = 8 characters do not fit in 7
+    assert row_table("run", "x  y", rows, width=7) == ["run", "  x  y", "a", "  1  2",
+                                                       "bbb", "  3  4"]
+    assert row_table("", "x  y", rows, width=7)[0] == "  x  y"

@@ -55,7 +55,7 @@ from memrl_core.experiments.results import (
 )
 from memrl_core.experiments.specs import ACTIVE, PASSIVE, Arm, ExperimentSpec
 from memrl_core.models.gpt import GPTEncoder
-from memrl_core.page import wrap
+from memrl_core.page import row_table, wrap
 from memrl_core.train import TrainConfig, make_agent, read_checkpoint, read_json
 
 GOALS = {"up": 1.0, "down": -1.0}  # the oracle's signal o_O[1] for G1 (up) and G2 (down)
@@ -445,10 +445,7 @@ def walk_text(results: ExperimentResults) -> str:
     (``-``: it walks to ``J``); then the runs that remember the goal at ``J`` but, for some goal,
     leave the walk before it, counted: their memory is there, and it turns them too early."""
     runs = sorted(results.runs, key=lambda r: (r.T, r.arm.key, r.seed))
-    names = {r.run_id: r.run_id.removeprefix("passive-") for r in runs}
-    w = max([3, *map(len, names.values())])  # the widest id, or the header
-    lines = [f"{'run':{w}s} {'final':>5s} {'remembers':>9s} {'relearn':>7s} "
-             f"{'leaves (up, down)':>17s}"]
+    rows: list[tuple[str, str]] = []
     read, early = [], []
     for r in runs:
         j = r.meta.get("junction")
@@ -457,15 +454,18 @@ def walk_text(results: ExperimentResults) -> str:
         read.append(r)
         leaves = [j[g]["leaves"] for g in GOALS]
         again = j.get("relearn")
-        lines.append(f"{names[r.run_id]:{w}s} {r.meta['final_success']:5.2f} "
-                     f"{str(j['remembers']):>9s} {'-' if again is None else again:>7} "
-                     f"{', '.join('-' if t is None else str(t) for t in leaves):>17s}")
+        rows.append((r.run_id.removeprefix("passive-"),
+                     f"{r.meta['final_success']:5.2f} {str(j['remembers']):>9s} "
+                     f"{'-' if again is None else again:>7} "
+                     f"{', '.join('-' if t is None else str(t) for t in leaves):>17s}"))
         if j["remembers"] and any(t is not None for t in leaves):
             early.append(r)
     text = (f"Runs that remember the goal at the junction and still leave the walk before it "
             f"for a goal: {len(early)} of {len(read)}. The goal they carry turns them "
             "early." if early else "No run that remembers the goal at the junction leaves the "
             "walk before it.")
+    lines = row_table("run", f"{'final':>5s} {'remembers':>9s} {'relearn':>7s} "
+                             f"{'leaves (up, down)':>17s}", rows)
     return "\n".join(lines) + "\n\n" + wrap(text, indent="")
 
 
@@ -546,17 +546,17 @@ def spec_explorations(spec: ExperimentSpec, T: int, budget: str = "full") -> flo
 def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
     """Per sweep and ``T >= min_T``, the GPT runs of ``sweeps`` with a junction readout counted
     by :func:`junction_outcome`, and the expected explorations of their protocol
-    (:func:`spec_explorations`);
-    then, for the runs below a final success of 0.95 that walk to ``J``, how many stop there
+    (:func:`spec_explorations`), a row each (:func:`~memrl_core.page.row_table`); then, for
+    the runs below a final success of 0.95 that walk to ``J``, how many stop there
     (with the largest size of their Q-values at ``J``), guess, and carry the goal there (they
     turn by it, for one goal), and how much of the junction step's attention those put on the
     oracle, against the ``1/T`` of a uniform row; last, how many of those that stop or guess
     look at the oracle with at least :data:`SEES_ORACLE` times that."""
     short = {"remembers": "rem", "one goal": "one", "guesses": "guess", "stops": "stop",
              "leaves the walk": "leave", "other": "other"}
-    w = max(len(res.spec.name) for res in sweeps) if sweeps else 0  # the widest name
-    lines = [f"{'':{w}s} {'T':>4s} " + " ".join(f"{short[o]:>5s}" for o in OUTCOMES)
-             + f" {'explored':>8s}"]
+    header = (f"{'T':>4s} " + " ".join(f"{short[o]:>5s}" for o in OUTCOMES)
+              + f" {'explored':>8s}")
+    rows: list[tuple[str, str]] = []  # (sweep, its cells at one T)
     low: list[tuple[RunResult, str]] = []
     for res in sweeps:
         for T in (T for T in res.Ts if T >= min_T):
@@ -568,9 +568,10 @@ def outcome_text(sweeps: Sequence[ExperimentResults], min_T: int = 50) -> str:
             low += [(r, k) for r, k in zip(runs, kinds, strict=True)
                     if r.meta["final_success"] < 0.95]
             explored = f"{spec_explorations(res.spec, T, res.budget):.2f}"
-            lines.append(f"{res.spec.name:{w}s} {T:4d} "
+            rows.append((res.spec.name, f"{T:4d} "
                          + " ".join(f"{kinds.count(o):5d}" for o in OUTCOMES)
-                         + f" {explored:>8s}")
+                         + f" {explored:>8s}"))
+    lines = row_table("", header, rows)
     walked = [(r, k) for r, k in low if k not in ("leaves the walk", "other")]
     counts = Counter(k for _, k in walked)
     carry = [r for r, k in walked if k == "one goal"]

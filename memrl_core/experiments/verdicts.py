@@ -62,6 +62,7 @@ from memrl_core.experiments.specs import (
     get_experiment,
 )
 from memrl_core.lengths.table1 import TABLE1, Table1Entry, compute_table1
+from memrl_core.page import row_table
 
 REPRODUCED = "reproduced"
 PARTLY = "partly reproduced"
@@ -433,28 +434,16 @@ def kept_text(runs: Sequence[RunResult], solved: float = 0.95, width: int = 76) 
     return "\n".join(lines)
 
 
-def _run_table(header: str, rows: Sequence[tuple[str, str]], width: int) -> list[str]:
-    """The lines of a table with a row per run: its id, then its cells (``header`` names
-    their columns). Where the longest id leaves the cells no room within ``width``, each id
-    stands on a line of its own above its cells."""
-    column = max([36, *(len(run_id) for run_id, _ in rows)])
-    if column + 1 + len(header) <= width:
-        return [f"{'run':{column}s} {header}",
-                *(f"{run_id:{column}s} {cells}" for run_id, cells in rows)]
-    return ["run", f"  {header}", *(line for run_id, cells in rows
-                                    for line in (run_id, f"  {cells}"))]
-
-
 def overestimate_text(runs: Sequence[RunResult], width: int = 76) -> str:
     """The T-Maze runs of ``runs`` whose logged mean ``Q(h_t, a_t)`` rose above the most any
     policy's values can average (:func:`~.results.overestimate`): a line each, with the
     episode of the first evaluation above the bound, the bound, the highest mean logged and
     the final greedy return; then how many of the runs did."""
     hits = [(r, o) for r in runs if (o := overestimate(r)) is not None]
-    lines = _run_table(
-        f"{'above at':>8s} {'bound':>6s} {'max Q':>6s} {'return':>7s}",
+    lines = row_table(
+        "run", f"{'above at':>8s} {'bound':>6s} {'max Q':>6s} {'return':>7s}",
         [(r.run_id, f"{o['episode']:8d} {o['bound']:6.2f} {o['q_max']:6.2f} "
-                    f"{o['return_final']:7.2f}") for r, o in hits], width)
+                    f"{o['return_final']:7.2f}") for r, o in hits], width, min_name=36)
     text = ("No policy's values average more than (1 - gamma^T) / (T (1 - gamma)) over the "
             "T steps of an episode; a run whose logged mean Q(h_t, a_t) rises above it "
             f"overestimates its values. {len(hits)} of {len(runs)} runs did.")
@@ -467,11 +456,12 @@ def collapse_text(runs: Sequence[RunResult], drop: float = 0.25, width: int = 76
     success and last episode, the final success, and the mean logged Q over both beside the
     bound; then how many of the runs did."""
     hits = [(r, p) for r in runs if (p := peak(r))["success"] - p["final"] >= drop]
-    lines = _run_table(
+    lines = row_table(
+        "run",
         f"{'best':>5s} {'at':>5s} {'final':>5s} {'Q best':>6s} {'Q end':>6s} {'bound':>5s}",
         [(r.run_id, f"{p['success']:5.2f} {p['episode']:5d} {p['final']:5.2f} "
                     f"{p['q']:6.2f} {p['q_final']:6.2f} {p['bound']:5.2f}") for r, p in hits],
-        width)
+        width, min_name=36)
     text = (f"{len(hits)} of {len(runs)} runs end at least {drop:g} below the best success "
             "they held over as many evaluations as the final performance averages.")
     return ("\n".join(lines) + "\n\n" if hits else "") + textwrap.fill(text, width)
