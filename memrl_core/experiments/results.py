@@ -173,17 +173,11 @@ def solved_spells(run: RunResult, solved: float = 0.95) -> list[tuple[int, int]]
     last evaluation; a run that solves it and loses it again has a spell that ends before."""
     if not 0.5 < solved <= 1.0:
         raise ValueError(f"solved must be in (0.5, 1], got {solved}")
-    hit = np.asarray(run.log["eval_success"], dtype=float) >= solved
+    hit = (np.asarray(run.log["eval_success"], dtype=float) >= solved).astype(int)
+    edges = np.flatnonzero(np.diff(np.r_[0, hit, 0]))  # where a spell starts, then ends
     episodes = run.log["episodes"]
-    spells, start = [], None
-    for i, h in enumerate(hit):
-        if h and start is None:
-            start = i
-        if start is not None and (not h or i == len(hit) - 1):
-            end = i if h else i - 1
-            spells.append((int(episodes[start]), int(episodes[end])))
-            start = None
-    return spells
+    return [(int(episodes[a]), int(episodes[b - 1])) for a, b in zip(edges[::2], edges[1::2],
+                                                                      strict=True)]
 
 
 def q_bound(T: int, gamma: float) -> float:
