@@ -63,7 +63,7 @@ from memrl_core.train import hold_freed_memory, play, read_log
 
 TS = (50, 100, 200)
 ARMS = (LSTM, GPT_1, GPT_1_QK)
-SETTINGS = ("passive-long", *(spec.name for spec in PROTOCOL_STUDY))
+SETTINGS = ("passive-long", "passive-long-half", *(spec.name for spec in PROTOCOL_STUDY))
 
 
 def make_agent(T: int, model: ModelConfig, batch: int, bf16: bool,
