@@ -51,6 +51,19 @@ def wrap(text: str, indent: str = "  ") -> str:
                      for line in text.split("\n"))
 
 
+def shell_line(words: Sequence[str], width: int = TEXT_COLUMNS) -> str:
+    """The shell command of ``words``, broken after a word with a backslash where the line
+    would pass ``width``, its continuation lines indented by 4 (a shell reads it unchanged)."""
+    lines = [words[0]]
+    for word in words[1:]:
+        if len(lines[-1]) + 1 + len(word) + 2 > width:  # room for " \\" at the end
+            lines[-1] += " \\"
+            lines.append("    " + word)
+        else:
+            lines[-1] += " " + word
+    return "\n".join(lines)
+
+
 def per_seed_text(rows: Iterable[Mapping[str, Any]],
                   where: Callable[[Mapping[str, Any]], str] | None = None,
                   digits: int = 3) -> str:

@@ -237,10 +237,12 @@ def continuation_figure(base: ExperimentResults, more: ExperimentResults) -> Fig
     for ax in axes.flat:
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
             legend.setdefault(label, h)
-    fig.legend(legend.values(), legend.keys(), loc="lower center", ncol=5, fontsize=7)
+    key = fig.legend(legend.values(), legend.keys(), loc="lower center", ncol=5, fontsize=7)
     fig.suptitle(f"{base.spec.name}, each seed; dashed: trained on ({more.spec.name})",
                  fontsize=9)
-    fig.tight_layout(rect=(0, 0.5 / height, 1, 1))
+    # the panels end just above the legend, however many rows of names it has
+    below = key.get_window_extent(fig.canvas.get_renderer()).height / fig.dpi + 0.05
+    fig.tight_layout(rect=(0, below / height, 1, 1))
     return fig
 
 

@@ -600,6 +600,37 @@ def test_kept_text_counts_the_evaluations_held_after_the_first_solve():
     assert "fell below" not in kept_text([never])
 
 
+def test_levers_text_counts_per_sweep_the_runs_that_end_solved_and_that_ever_were():
+    from memrl_core.experiments.verdicts import levers_text
+
+    def run(seed: int, success: list[float], updates_per_episode: int = 8) -> RunResult:
+        r = _curve(seed, success)
+        r.log["updates"] = updates_per_episode * r.log["episodes"]
+        return r
+
+    # final success: the mean of the last 5% of the evaluations, here the last one
+    kept, lost, never = run(0, [0, 1, 1]), run(1, [0, 1, 0.5]), run(2, [0, 0.5, 0.5])
+    short = ExperimentResults(get_experiment("passive-long-half"), "full",
+                              [kept, lost, never], {})
+    longer = ExperimentResults(get_experiment("passive-long-half-continued"), "full",
+                               [run(1, [0, 1, 0.5, 1, 1], 32), run(2, [0, 0.5, 0.5, 1, 1])], {})
+    gpt = specs_module.GPT_1_QK
+    lines = levers_text([short, longer], gpt, 100).splitlines()
+    assert all(len(line) <= 76 for line in lines)
+    # finals 1, 0.5, 0.5: mean 2/3, sample sd sqrt(1/12), half-width 1.96 sd / sqrt(3) = 1.96/6
+    assert lines[1].split() == ["passive-long-half", "200", "1k", "3",
+                                "0.67", "±", f"{1.96 / 6:.2f}", "1", "2"]
+    # 8 and 32 updates an episode for 400 episodes: 3.2k and 12.8k, in whole thousands
+    assert lines[2].split() == ["passive-long-half-continued", "400", "3k-12k", "2",
+                                "1.00", "±", "0.00", "2", "2"]
+    text = " ".join(lines[3:])
+    assert "Of the 4 runs of the table that reached 0.95 at some evaluation, 1 ended" in text
+    assert text.endswith("Every run ends at 0.95 or more in passive-long-half-continued.")
+    assert "No sweep ends with every run" in levers_text([short], gpt, 100)
+    assert levers_text([short], gpt, 200) == (
+        "No sweep here trained GPT (1 layer, 1 head, QK-norm 3) at T = 200 yet.")
+
+
 def test_budget_text_sets_the_episodes_left_beside_the_seeds_that_solved():
     from memrl_core.experiments.verdicts import budget_text
 

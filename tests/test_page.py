@@ -165,6 +165,21 @@ def test_frames_keep_one_scale_on_a_shared_canvas():
         frames_figure([small], ["small"], ncols=0)
 
 
+def test_shell_line_breaks_a_long_command_where_a_shell_joins_it_again():
+    import shlex
+
+    from memrl_core.page import shell_line
+
+    words = ["python", "-m", "memrl_core", "reproduce", "passive-long-half-fp32-continued",
+             "--budget", "full"]
+    text = shell_line(words)
+    assert max(map(len, text.splitlines())) <= 76 and len(text.splitlines()) == 2
+    # a shell drops each backslash-newline, so the words come back whole
+    assert shlex.split(text.replace("\\\n", " ")) == words
+    assert shell_line(words[:4]) == "python -m memrl_core reproduce"
+    assert shell_line(["a", "b", "c"], width=6) == "a b \\\n    c"
+
+
 def test_row_table_puts_each_name_above_its_cells_only_where_they_do_not_fit():
     from memrl_core.page import row_table
 

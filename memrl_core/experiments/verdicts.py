@@ -63,6 +63,7 @@ from memrl_core.experiments.specs import (
 )
 from memrl_core.lengths.table1 import TABLE1, Table1Entry, compute_table1
 from memrl_core.page import row_table
+from memrl_core.stats import mean_ci95
 
 REPRODUCED = "reproduced"
 PARTLY = "partly reproduced"
@@ -432,6 +433,48 @@ def kept_text(runs: Sequence[RunResult], solved: float = 0.95, width: int = 76) 
             f"{lost} of the {solvers} runs that reached {solved:g} fell below it again.",
             width))
     return "\n".join(lines)
+
+
+def _span(values: Sequence[int], unit: int = 1, suffix: str = "") -> str:
+    """``"8000"`` where every value is 8000, ``"2000-4000"`` where they range (in ``unit``)."""
+    lo, hi = min(values) // unit, max(values) // unit
+    return f"{lo}{suffix}" if lo == hi else f"{lo}{suffix}-{hi}{suffix}"
+
+
+def levers_text(sweeps: Sequence[ExperimentResults], arm: Arm, T: int, solved: float = 0.95,
+                width: int = 76) -> str:
+    """The sweeps of ``sweeps`` that trained ``arm`` at ``T`` side by side, a row each: the
+    episodes and updates of its runs, their number, their mean final success with its 95%
+    interval, how many end at ``solved`` or more (``end``) and how many were there at some
+    evaluation (``ever``); then how many of the runs that got there fell back by their end, and
+    which sweeps end with every run at ``solved`` or more."""
+    rows, ever, kept, whole = [], 0, 0, []
+    for res in sweeps:
+        runs = res.select(arm, T)
+        if not runs:
+            continue
+        marks = [milestones(r, solved) for r in runs]
+        finals = [m["final"] for m in marks]
+        mean, ci = mean_ci95(finals)
+        reached = [m for m in marks if m["solves"] is not None]
+        end = sum(f >= solved for f in finals)
+        ever, kept = ever + len(reached), kept + end
+        if end == len(runs):
+            whole.append(res.spec.name)
+        rows.append((res.spec.name,
+                     f"{_span([m['episodes'] for m in marks]):>9s} "
+                     f"{_span([int(r.log['updates'].max()) for r in runs], 1000, 'k'):>7s} "
+                     f"{len(runs):2d} {float(mean):4.2f} ± {float(ci):4.2f} {end:3d} "
+                     f"{len(reached):4d}"))
+    if not rows:
+        return f"No sweep here trained {arm.label} at T = {T} yet."
+    lines = row_table("sweep", f"{'episodes':>9s} {'updates':>7s} {'n':>2s} {'final':>11s} "
+                      f"{'end':>3s} {'ever':>4s}", rows, width)
+    text = (f"Of the {ever} runs of the table that reached {solved:g} at some evaluation, "
+            f"{ever - kept} ended below it. " +
+            (f"Every run ends at {solved:g} or more in {', '.join(whole)}." if whole else
+             f"No sweep ends with every run at {solved:g} or more."))
+    return "\n".join(lines) + "\n\n" + textwrap.fill(text, width)
 
 
 def overestimate_text(runs: Sequence[RunResult], width: int = 76) -> str:
