@@ -600,6 +600,23 @@ def test_kept_text_counts_the_evaluations_held_after_the_first_solve():
     assert "fell below" not in kept_text([never])
 
 
+def test_describe_gives_the_training_time_of_one_run_and_the_range_of_several():
+    from memrl_core.experiments.results import describe
+
+    def run(seed: int, wall_s: float, cpu_s: float) -> RunResult:
+        r = _curve(seed, [0, 1])
+        r.meta.update(wall_s=wall_s, cpu_s=cpu_s, config={"agent": {"bf16": True}},
+                      hardware={"cpu_count": 2, "machine": "x86_64", "torch_threads": 1})
+        return r
+
+    spec = get_experiment("passive-long-half")
+    one = ExperimentResults(spec, "full", [run(0, 600, 300)], {})
+    assert "\n1 run; training wall time 600 s (10.0 min); CPU time 5.0 min\n" in describe(one)
+    two = ExperimentResults(spec, "full", [run(0, 600, 300), run(1, 1200, 900)], {})
+    assert ("\n2 runs; training wall time per run 600 to 1200 s, total 30.0 min; CPU time "
+            "20.0 min\n") in describe(two)
+
+
 def test_levers_text_counts_per_sweep_the_runs_that_end_solved_and_that_ever_were():
     from memrl_core.experiments.verdicts import levers_text
 

@@ -427,8 +427,10 @@ def describe(results: ExperimentResults) -> str:
         f"{b.num_episodes} episodes per run, {schedule(config)}, greedy evaluation of "
         f"{b.eval_episodes} episodes every {b.eval_every} episodes",
         *filter(None, [widths(config)]),
-        f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
-        f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min; CPU time {sum(cpus) / 60:.1f} min",
+        (f"{len(results.runs)} runs; training wall time per run {min(walls):.0f} to "
+         f"{max(walls):.0f} s, total {sum(walls) / 60:.1f} min" if len(walls) > 1 else
+         f"1 run; training wall time {walls[0]:.0f} s ({walls[0] / 60:.1f} min)")
+        + f"; CPU time {sum(cpus) / 60:.1f} min",
         f"on {hw.get('cpu_count')} shared CPU cores ({hw.get('machine')}), "
         f"{hw.get('torch_threads')} torch thread per run"
         + (f", {at_once} run{'s' * (at_once > 1)} at a time"

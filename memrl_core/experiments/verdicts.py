@@ -319,8 +319,8 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
                          f"{'' if overlap else '  (differ)'}")
         shared += len(pairs)
     if not shared:
-        return (f"{base.spec.name} and {variant.spec.name} share no arm and {axis} with "
-                f"{MIN_SEEDS} seeds each yet")
+        return textwrap.fill(f"{base.spec.name} and {variant.spec.name} share no arm and "
+                             f"{axis} with {MIN_SEEDS} seeds each yet", width)
     verdict_line = (f"The 95% intervals overlap at all {shared} shared points: no evidence "
                     "that the deviation changes the outcome." if not differ else
                     f"The 95% intervals do not overlap at {len(differ)} of {shared} shared "
