@@ -101,7 +101,12 @@ def test_range_outside_the_grid_is_untested():
 
 def test_a_length_needs_two_seeds_of_every_arm():
     c = claim(Kind.ABOVE)
-    assert verdict(c, {GPT_1: {10: est(0.9, 0.0, n=1)}, LSTM: {10: est(0.1)}}).word == UNTESTED
+    v = verdict(c, {GPT_1: {10: est(0.9, 0.0, n=1)}, LSTM: {10: est(0.1)}})
+    assert v.word == UNTESTED and v.ours.endswith("(ours: T = 10 with only 1 seed)")
+    # a length outside the claim's range is named without its seeds
+    from_100 = claim(Kind.AT_LEAST, (GPT_1,), level=0.95, lengths=(100, None))
+    v = verdict(from_100, {GPT_1: {20: est(0.9, 0.0, n=1), 200: est(0.9, 0.0, n=1)}})
+    assert v.ours.endswith("(ours: T = 20, T = 200 with only 1 seed)")
     # a length where only one arm was run is not tested either
     v = verdict(c, {GPT_1: {10: est(0.9), 20: est(0.9)}, LSTM: {10: est(0.9)}})
     assert (v.word, v.holds, v.fails) == (NOT_REPRODUCED, (), (10,))

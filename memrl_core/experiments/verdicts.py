@@ -264,8 +264,13 @@ def verdict(claim: Claim, estimates: Estimates) -> Verdict:
     if not tested:
         need = ("fewer than two tested lengths" if claim.kind is Kind.DEGRADES
                 else "no tested length")
+        def seeds(p: Point) -> str:  # a length in range that lacks seeds says how many
+            n = min(estimates[a][p].n if p in estimates[a] else 0 for a in claim.arms)
+            return (f" with only {n} seed{'s' * (n != 1)}"
+                    if claim.covers(p) and n < MIN_SEEDS else "")
+
         ours = (f"{need} in the claim's range (ours: "
-                + ", ".join(claim.where(p) for p in measured) + ")")
+                + ", ".join(claim.where(p) + seeds(p) for p in measured) + ")")
         return Verdict(claim, UNTESTED, (), (), ours)
     ours = "; ".join(
         f"{a.label}: " + ", ".join(f"{_fmt(estimates[a][p], claim.digits)} at {claim.where(p)}"
