@@ -310,7 +310,10 @@ def ablation_text(base: ExperimentResults, variant: ExperimentResults,
     evidence of a difference) or not (the deviation changed the outcome there)."""
     ours, theirs = sweep_estimates(base, metric), sweep_estimates(variant, metric)
     axis = base.spec.sweep
-    lines, differ, shared = [f"final {metric}: {base.spec.name} | {variant.spec.name}"], [], 0
+    head = f"final {metric}: {base.spec.name} | {variant.spec.name}"
+    if len(head) > width:  # the two names on a line of their own
+        head = f"final {metric}:\n  {base.spec.name} | {variant.spec.name}"
+    lines, differ, shared = [head], [], 0
     for arm, points in ours.items():
         pairs = [(p, e, theirs[arm][p]) for p, e in points.items()
                  if p in theirs.get(arm, {}) and min(e.n, theirs[arm][p].n) >= MIN_SEEDS]
