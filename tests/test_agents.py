@@ -21,6 +21,7 @@ from memrl_core.agents import (
     TD3Config,
     epsilon_schedule,
 )
+from memrl_core.agents.ddqn import n_step_targets
 from memrl_core.models import ModelConfig
 from memrl_core.replay import SequenceBatch
 from memrl_core.train import TrainConfig, train
@@ -87,6 +88,41 @@ def test_ddqn_loss_matches_stepwise_definition():
     loss, _ = agent.loss(batch)
     assert count == 4 * 5 - 2
     assert loss.item() == pytest.approx(total / count, rel=1e-5)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 8])
+def test_ddqn_n_step_targets_match_a_stepwise_walk(n):
+    """y_t of n-step DDQN, walked step by step: add gamma^k r_{t+k} until the episode ends
+    (no bootstrap), n rewards are summed or the sequence's real steps run out (then bootstrap
+    from gamma^k Q_bar(h_{t+k}, argmax Q(h_{t+k})))."""
+    batch = random_batch(B=3, K=6, seed=n)
+    g = torch.Generator().manual_seed(10 + n)
+    boot = torch.randn(3, 6, generator=g)  # boot[:, j]: the value of h_{j+1}
+    batch.terminated[2, 5] = 0.0  # a window cut by the context, not by the episode's end
+    gamma = 0.9
+    y = n_step_targets(batch.rewards, batch.terminated, batch.mask, boot, gamma, n)
+    for i in range(3):
+        steps = int(batch.mask[i].sum())
+        for t in range(steps):
+            want, k = 0.0, 0
+            while True:
+                want += gamma ** k * float(batch.rewards[i, t + k])
+                if batch.terminated[i, t + k]:
+                    break
+                k += 1
+                if k == n or t + k == steps:
+                    want += gamma ** k * float(boot[i, t + k - 1])
+                    break
+            assert float(y[i, t]) == pytest.approx(want, rel=1e-5, abs=1e-6)
+    if n == 1:  # the one-step target of the paper, exactly
+        one = batch.rewards + gamma * (1.0 - batch.terminated) * boot
+        assert torch.equal(y[batch.mask], one[batch.mask])
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True])
+def test_ddqn_rejects_an_n_step_below_one(bad):
+    with pytest.raises(ValueError, match="n_step must be an integer >= 1"):
+        DDQNConfig(n_step=bad).validate()
 
 
 def test_ddqn_update_soft_target_and_nan_guard():

@@ -11,6 +11,16 @@ Loss on a batch of sequences (whole episodes on the T-Mazes), over the real step
 One encoder pass over the ``K + 1`` inputs of a sequence gives both ``Q(h_t, .)`` and
 ``Q(h_{t+1}, .)``; the target network makes one more pass, without gradients.
 
+``n_step = n > 1`` replaces the one-step target by the uncorrected ``n``-step return (as in
+Rainbow and R2D2; the paper uses ``n = 1``). With ``m = min(n, steps left in the sequence)``:
+
+    y_t = sum_{i < m} gamma^i r_{t+i}
+          + gamma^m (1 - d_{t+m-1}) Q_bar(h_{t+m}, argmax_a Q(h_{t+m}, a))
+
+A step's reward then reaches the value ``n`` steps before it in one update instead of ``n``
+(the final reward of a T-Maze crosses its corridor in ``T / n`` lags of the target network);
+the price is a bias towards the epsilon-greedy behaviour of the ``m - 1`` steps after ``t``.
+
 Exploration: epsilon decays linearly from 1.0 to ``1/T`` over the first 10% of the episodes
 (Table 4: ``linear(1.0, 1/T, 0.1 * num_episodes)``). With ``epsilon = 1/T`` the chance that a
 whole episode of ``T`` steps is played without a random action is ``(1 - 1/T)^T -> 1/e ~ 0.368``
@@ -49,13 +59,35 @@ class DDQNConfig(RLConfig):
         "help": "final epsilon (default: 1/T, the paper's choice)"})
     epsilon_fraction: float = field(default=0.1, metadata={
         "help": "fraction of the budget over which epsilon decays (paper: 0.1)"})
+    n_step: int = field(default=1, metadata={
+        "help": "steps of reward in the TD target before it bootstraps (paper: 1)"})
 
     def validate(self) -> None:
         super().validate()
+        if isinstance(self.n_step, bool) or not isinstance(self.n_step, int) or self.n_step < 1:
+            raise ValueError(f"n_step must be an integer >= 1, got {self.n_step!r}")
         for name in ("epsilon_start", "epsilon_end", "epsilon_fraction"):
             v = getattr(self, name)
             if v is not None and not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
+
+
+def n_step_targets(rewards: torch.Tensor, terminated: torch.Tensor, mask: torch.Tensor,
+                   bootstrap: torch.Tensor, gamma: float, n: int) -> torch.Tensor:
+    """``y_t`` of the module docstring for every step of ``B`` padded sequences of ``K`` steps.
+
+    ``bootstrap[:, j]`` is ``Q_bar(h_{j+1}, argmax_a Q(h_{j+1}, a))``; ``d`` can be 1 only at a
+    sequence's last real step (an episode ends there), so the window of ``m`` steps holds no
+    earlier end. Padded steps get a value that the loss masks out."""
+    K = rewards.shape[1]
+    r = rewards * mask
+    padded = torch.nn.functional.pad(r, (0, n - 1))
+    returns = sum(gamma ** i * padded[:, i:i + K] for i in range(n))  # zeros past the end
+    t = torch.arange(K, device=rewards.device)
+    m = (mask.sum(1, keepdim=True) - t).clamp(1, n)  # [B, K]: steps summed before bootstrapping
+    last = t + m - 1  # the window's last step; the bootstrap is the value after it
+    discount = torch.pow(torch.tensor(gamma, dtype=bootstrap.dtype), m)
+    return returns + discount * (1.0 - terminated.gather(1, last)) * bootstrap.gather(1, last)
 
 
 def epsilon_schedule(fraction: float, start: float, end: float, decay_fraction: float) -> float:
@@ -118,8 +150,9 @@ class DDQN(SequenceAgent):
             with torch.no_grad():
                 q_bar = self.target["q"](self.target["history"](batch.obs, prev)).float()
         a_star = q_all[:, 1:].detach().argmax(-1, keepdim=True)
-        y = batch.rewards + self.cfg.gamma * (1.0 - batch.terminated) * q_bar[:, 1:].gather(
-            -1, a_star).squeeze(-1)
+        bootstrap = q_bar[:, 1:].gather(-1, a_star).squeeze(-1)
+        y = n_step_targets(batch.rewards, batch.terminated, batch.mask, bootstrap,
+                           self.cfg.gamma, self.cfg.n_step)
         q_sa = q_all[:, :-1].gather(-1, batch.actions.long().unsqueeze(-1)).squeeze(-1)
         return masked_mean((q_sa - y) ** 2, batch.mask), masked_mean(q_sa.detach(), batch.mask)
 

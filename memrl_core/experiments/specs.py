@@ -602,6 +602,24 @@ corridor; this sweep trains the same float32 GPT from the start at the paper's l
 3e-4 (Table 4) for the paper's 8000 episodes (Table 5), so that each update moves the corridor's
 values less while they travel. Epsilon decays over a tenth of the episodes, as in the paper:
 over 800, where the continued runs' decayed over their sources' first 200."""
+NSTEP = 16
+"""The ``n`` of the ``n``-step targets of :data:`PASSIVE_LONG_HALF_NSTEP`."""
+PASSIVE_LONG_HALF_NSTEP = _tmaze(
+    "passive-long-half-nstep",
+    f"{NSTEP}-step targets at half widths: Passive T-Maze at the protocol of "
+    f"passive-long-half, DDQN with {NSTEP}-step returns",
+    PASSIVE, (GPT_1_QK,), PASSIVE_LONG_HALF.full,
+    agent=PASSIVE_LONG_HALF.agent + (("n_step", NSTEP),), label=f"k8-half-n{NSTEP}",
+    model=PASSIVE_LONG_HALF.model)
+"""The value-travel lever of :data:`PASSIVE_LONG_HALF`: the same GPT, grid, episodes and
+updates, with DDQN's one-step target replaced by the :data:`NSTEP`-step return
+(:mod:`memrl_core.agents.ddqn`). The final reward then crosses the corridor of ``T = 200`` in
+about ``200 / 16`` lags of the target network instead of 200 (:func:`~.results.travel_episodes`):
+about 300 episodes at 8 updates per episode, where one-step targets need 5000. The junction's
+turn is the episode's last action, so its target is the final reward alone, whatever ``n``:
+the memory the maze tests is the same; only how fast the corridor learns that the walk leads
+somewhere changes. The small ``T`` of the grid, beside :data:`PASSIVE_LONG_HALF`'s, are the
+ablation of the deviation."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -752,6 +770,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF_FP32,
     PASSIVE_LONG_HALF_FP32_CONTINUED,
     PASSIVE_LONG_HALF_FP32_LR,
+    PASSIVE_LONG_HALF_NSTEP,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
