@@ -696,32 +696,43 @@ def test_q_bound_is_the_best_mean_return_to_go_of_any_action_sequence(env_cls, T
 
 
 def test_travel_episodes_is_the_mean_lag_of_the_first_steps_value():
-    """A tabular chain of T steps whose online values fit their targets at once (the last
-    step's reward 1, ``Q(t) = gamma Q'(t + 1)`` before it) and whose target follows them by
-    Polyak averaging: the first step's value reaches half its final ``gamma^(T - 1)`` one
-    update after the median of a sum of T - 1 geometric lags, computed by hand from the
-    binomial tail ``P(sum <= n) = P(Binomial(n, tau) >= T - 1)``; their mean,
-    ``travel_episodes`` times the updates per episode, lies within 2% of it."""
+    """A tabular chain of T steps whose online values fit their n-step targets at once (the
+    last step's reward 1; before it, ``Q(t) = gamma^n Q'(t + n)``, or ``gamma^(T-1-t)`` where
+    the reward lies within n steps) and whose target follows them by Polyak averaging: the
+    first step's value reaches half its final ``gamma^(T - 1)`` one update after the median
+    of a sum of k geometric lags, k the hops of n steps from the first step to within n of
+    the end, counted by walking them; the median computed by hand from the binomial tail
+    ``P(sum <= m) = P(Binomial(m, tau) >= k)``; their mean, ``travel_episodes`` times the
+    updates per episode, lies within 2% of it."""
     import math
 
     from memrl_core.experiments.results import travel_episodes
 
-    for T, tau, gamma in ((20, 0.01, 0.99), (50, 0.02, 0.9)):
-        target, n = np.zeros(T), 0
+    for T, tau, gamma, n in ((20, 0.01, 0.99, 1), (50, 0.02, 0.9, 1), (150, 0.02, 0.99, 3)):
+        t = np.arange(T)
+        direct = t + n > T - 1  # these read the last reward without bootstrapping
+        target, updates = np.zeros(T), 0
         while True:
-            n += 1
-            online = np.append(gamma * target[1:], 1.0)
+            updates += 1
+            boot = np.append(target, np.zeros(n))[t + n]
+            online = np.where(direct, gamma ** (T - 1 - t), gamma ** n * boot)
             if online[0] >= gamma ** (T - 1) / 2:
                 break
             target = (1 - tau) * target + tau * online
-        k, median = T - 1, T - 1
+        k, step = 0, 0
+        while step + n <= T - 1:
+            step, k = step + n, k + 1
+        median = k
         while sum(math.comb(median, i) * tau**i * (1 - tau)**(median - i)
                   for i in range(k)) > 0.5:
             median += 1
-        assert n == median + 1
-        assert travel_episodes(T, tau, 8) * 8 == pytest.approx(median, rel=0.02)
+        assert updates == median + 1
+        assert travel_episodes(T, tau, 8, n) * 8 == pytest.approx(median, rel=0.02)
+    assert travel_episodes(10, 0.01, 8, 10) == 0.0  # every step reads the reward itself
     with pytest.raises(ValueError, match="tau in \\(0, 1\\]"):
         travel_episodes(20, 0.0, 8)
+    with pytest.raises(ValueError, match="n_step >= 1"):
+        travel_episodes(20, 0.01, 8, 0)
 
 
 def test_overestimate_finds_the_first_mean_q_above_the_bound():
@@ -1084,6 +1095,39 @@ def test_the_learning_rate_sweep_is_the_float32_run_at_the_papers_rate_and_episo
         assert (agent.lr, theirs.agent_config().lr) == (3e-4, 1e-3)
         assert agent.epsilon_fraction * config.num_episodes == pytest.approx(800)
         assert dataclasses.replace(config, num_episodes=2000, agent=theirs.agent) == theirs
+
+
+def test_the_n_step_sweep_is_the_half_width_run_with_16_step_targets():
+    """Every run of ``passive-long-half-nstep`` is the run of ``passive-long-half`` with its T
+    and seed, under its own id, with DDQN's target summing 16 rewards before it bootstraps
+    and nothing else changed."""
+    base = {(r.T, r.seed): r for r in get_experiment("passive-long-half").runs("full")}
+    runs = get_experiment("passive-long-half-nstep").runs("full")
+    assert sorted((r.T, r.seed) for r in runs) == sorted(base)
+    assert not {r.run_id for r in runs} & {r.run_id for r in base.values()}
+    for run in runs:
+        config, theirs = run.config(), base[(run.T, run.seed)].config()
+        assert (config.agent_config().n_step, theirs.agent_config().n_step) == (16, 1)
+        assert dataclasses.replace(config, agent=theirs.agent) == theirs
+
+
+def test_the_n_step_continuation_is_the_one_step_continuation_with_16_step_targets():
+    """``passive-long-half-nstep-continued`` trains every run of ``passive-long-half-nstep``
+    at T = 200 on from 2000 to 4000 episodes, and differs from ``passive-long-half-continued``
+    at T = 200 (the one-step runs trained on the same way) in its target alone."""
+    base = {r.seed: r for r in get_experiment("passive-long-half-nstep").runs("full")
+            if r.T == 200}
+    one_step = {r.seed: r for r in get_experiment("passive-long-half-continued").runs("full")
+                if r.T == 200}
+    runs = get_experiment("passive-long-half-nstep-continued").runs("full")
+    assert sorted(r.seed for r in runs) == sorted(base) == sorted(one_step) == list(range(5))
+    for run in runs:
+        config = run.config()
+        assert run.T == 200 and run.source.run_id == base[run.seed].run_id
+        assert (config.num_episodes, base[run.seed].config().num_episodes) == (4000, 2000)
+        theirs = one_step[run.seed].config()
+        assert config.agent_config().n_step == 16
+        assert dataclasses.replace(config, agent=theirs.agent) == theirs
 
 
 def test_widths_are_named_only_where_they_differ_from_the_papers_tables():

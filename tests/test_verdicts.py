@@ -203,12 +203,12 @@ def test_findings_from_a_results_folder(tmp_path: Path):
     rows = findings(tmp_path, Ts=(7,))
     chapter6 = [f for f in rows if f.chapter == "06_passive_tmaze"]
     # passive-tmaze's claims, then those of passive-long (3), passive-long-half, -half-lr,
-    # -half-continued, -half-target, -half-updates, -half-fp32 and -half-fp32-continued
-    # (1 each)
+    # -half-continued, -half-target, -half-updates, -half-fp32, -half-fp32-continued,
+    # -half-fp32-lr, -half-nstep and -half-nstep-continued (1 each)
     passive, longer = chapter6[:3], chapter6[3:]
     # the LSTM's fall (T >= 250) and GPT's lead (T >= 500) speak of lengths beyond T = 20
     assert [f.word for f in passive] == [REPRODUCED, UNTESTED, UNTESTED]
-    assert len(longer) == 11 and all(f.word == UNTESTED for f in longer)
+    assert len(longer) == 13 and all(f.word == UNTESTED for f in longer)
     assert passive[0].ours == "GPT (1 layer, 1 head): 1.00 ± 0.00 at T = 20"
     assert passive[1].reason == passive[2].reason == ("no tested length in the claim's "
                                                       "range (ours: T = 20)")
@@ -292,3 +292,7 @@ def test_an_ablation_differs_exactly_where_the_intervals_part(tmp_path: Path):
     same = " ".join(ablation_text(a, a).split("\n")[-2:])
     assert same == ("The 95% intervals overlap at all 3 shared points: no evidence that the "
                     "deviation changes the outcome.")
+    # a header longer than the width puts the two names on a line of their own
+    narrow = ablation_text(a, b, width=40).split("\n")
+    assert narrow[:2] == ["final eval_success:", "  passive-tmaze | passive-tmaze"]
+    assert narrow[2:4] == lines[1:3]

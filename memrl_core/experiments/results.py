@@ -20,6 +20,7 @@ seeds and its 95% confidence interval (:func:`memrl_core.stats.mean_ci95`).
 from __future__ import annotations
 
 import csv
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -191,7 +192,7 @@ def q_bound(T: int, gamma: float) -> float:
     return 1.0 if gamma == 1.0 else (1.0 - gamma**T) / (T * (1.0 - gamma))
 
 
-def travel_episodes(T: int, tau: float, updates_per_episode: float) -> float:
+def travel_episodes(T: int, tau: float, updates_per_episode: float, n_step: int = 1) -> float:
     """The episodes that the reward at the last of ``T`` steps takes to reach the value of
     the first step through the bootstrapped targets, when the trained network fits its
     targets at once. The target of step ``t``, ``r_t + gamma Q'(h_{t+1}, .)``, reads the
@@ -199,12 +200,15 @@ def travel_episodes(T: int, tau: float, updates_per_episode: float) -> float:
     change of the trained values reaches it after ``1 / tau`` updates on average (the mean
     of a geometric lag). The first step's value lies ``T - 1`` such lags behind the last
     reward: ``(T - 1) / tau`` updates, ``(T - 1) / (tau U)`` episodes at ``U`` updates per
-    episode. A time scale, not a bound: a network that generalises across steps can carry
-    the reward back faster, and one that fits slowly, slower."""
-    if T < 1 or not 0.0 < tau <= 1.0 or not updates_per_episode > 0:
-        raise ValueError(f"T must be >= 1, tau in (0, 1] and updates_per_episode > 0, got "
-                         f"T={T}, tau={tau}, updates_per_episode={updates_per_episode}")
-    return (T - 1) / (tau * updates_per_episode)
+    episode. With ``n_step``-step targets a lag carries the reward ``n`` steps, and the steps
+    within ``n`` of the end read it directly: ``ceil(T / n) - 1`` lags. A time scale, not a
+    bound: a network that generalises across steps can carry the reward back faster, and one
+    that fits slowly, slower."""
+    if T < 1 or not 0.0 < tau <= 1.0 or not updates_per_episode > 0 or n_step < 1:
+        raise ValueError(f"T must be >= 1, tau in (0, 1], updates_per_episode > 0 and n_step "
+                         f">= 1, got T={T}, tau={tau}, updates_per_episode="
+                         f"{updates_per_episode}, n_step={n_step}")
+    return (math.ceil(T / n_step) - 1) / (tau * updates_per_episode)
 
 
 def run_bound(run: RunResult) -> float:

@@ -62,7 +62,10 @@ first 3 seeds at ``T = 200`` in float32, and
 :data:`PASSIVE_LONG_HALF_FP32_CONTINUED` (``passive-long-half-fp32-continued``) trains them
 on to the paper's 8000 episodes, and :data:`PASSIVE_LONG_HALF_FP32_LR`
 (``passive-long-half-fp32-lr``) trains them from the start for 8000 episodes at the paper's
-learning rate. :data:`ACTIVE_LONG` and
+learning rate; :data:`PASSIVE_LONG_HALF_NSTEP` (``passive-long-half-nstep``) trains the GPT of
+``passive-long-half`` on its grid with 16-step targets, and
+:data:`PASSIVE_LONG_HALF_NSTEP_CONTINUED` trains its runs at ``T = 200`` on to twice the
+episodes. :data:`ACTIVE_LONG` and
 :data:`ACTIVE_LONG_SCALING` run Active T-Maze at the same protocol, and
 :data:`ACTIVE_LONG_LR` (``active-long-lr``) and :data:`ACTIVE_LONG_TAU` (``active-long-tau``)
 ablate its learning rate and its target update rate at ``T = 50``;
@@ -620,6 +623,19 @@ turn is the episode's last action, so its target is the final reward alone, what
 the memory the maze tests is the same; only how fast the corridor learns that the walk leads
 somewhere changes. The small ``T`` of the grid, beside :data:`PASSIVE_LONG_HALF`'s, are the
 ablation of the deviation."""
+PASSIVE_LONG_HALF_NSTEP_CONTINUED = dataclasses.replace(
+    _tmaze("passive-long-half-nstep-continued",
+           f"Passive T-Maze at T = 200 with {NSTEP}-step targets: the runs of "
+           "passive-long-half-nstep continued from 2000 to 4000 episodes",
+           PASSIVE, (GPT_1_QK,), dataclasses.replace(_k8((200,)), num_episodes=4000),
+           agent=PASSIVE_LONG_HALF_NSTEP.agent, label=f"k8-half-n{NSTEP}-cont",
+           model=PASSIVE_LONG_HALF.model),
+    quick=dataclasses.replace(_QUICK, num_episodes=200), continues="passive-long-half-nstep")
+"""The budget test of :data:`PASSIVE_LONG_HALF_NSTEP` at ``T = 200``: its runs there trained on
+at the same protocol, epsilon staying at ``1/T``, to twice the episodes, as
+:data:`PASSIVE_LONG_HALF_CONTINUED` trains the one-step runs. The two continuations differ in
+the target alone: where the one-step runs that found the memory lost it while the final
+reward's value travelled down the corridor, these show whether a short travel keeps it."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
@@ -771,6 +787,7 @@ EXPERIMENTS: dict[str, ExperimentSpec] = {s.name: s for s in (
     PASSIVE_LONG_HALF_FP32_CONTINUED,
     PASSIVE_LONG_HALF_FP32_LR,
     PASSIVE_LONG_HALF_NSTEP,
+    PASSIVE_LONG_HALF_NSTEP_CONTINUED,
     ACTIVE_LONG,
     ACTIVE_LONG_SCALING,
     ACTIVE_LONG_LR,
