@@ -634,8 +634,8 @@ PASSIVE_LONG_HALF_NSTEP_CONTINUED = dataclasses.replace(
 """The budget test of :data:`PASSIVE_LONG_HALF_NSTEP` at ``T = 200``: its runs there trained on
 at the same protocol, epsilon staying at ``1/T``, to twice the episodes, as
 :data:`PASSIVE_LONG_HALF_CONTINUED` trains the one-step runs. The two continuations differ in
-the target alone: where the one-step runs that found the memory lost it while the final
-reward's value travelled down the corridor, these show whether a short travel keeps it."""
+the target alone: where a one-step run that found the memory can lose it while the final
+reward's value travels down the corridor, these show whether a short travel keeps it."""
 ACTIVE_LONG = _tmaze(
     "active-long",
     "Credit assignment at longer T: Active T-Maze, 8 updates per episode (paper's Fig. 4 "
